@@ -1,0 +1,93 @@
+"""Collision-cone geometry (paper Section 3, Figure 3): tangent circle and aiming candidates.
+
+The cone from an apex (the UAV) to a sphere touches it along a circle. Aiming-point candidates
+are points of that circle. When the apex is inside the sphere there is no cone
+(OPEN-POINTS 14); :func:`tangent_circle` then returns the sphere's great circle square to the
+line from the apex to the centre, flagged ``inside``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hexavoid.jit import njit
+
+__all__ = ["tangent_circle", "circle_points", "inside_cone", "closest_to_velocity"]
+
+
+@njit
+def _norm(v: np.ndarray) -> float:
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+@njit
+def tangent_circle(
+    apex: np.ndarray, centre: np.ndarray, radius: float, fallback_axis: np.ndarray
+) -> tuple[np.ndarray, float, np.ndarray, bool]:
+    """Centre, radius and unit axis of the tangent circle, and whether the apex is inside.
+
+    Outside (D = |centre - apex| > radius): the circle lies at ``D - radius^2/D`` from the apex
+    along the axis, with radius ``radius sqrt(D^2 - radius^2) / D``. ``fallback_axis`` is used
+    only when apex and centre coincide.
+    """
+    d = centre - apex
+    D = _norm(d)
+    if D > 1e-9:
+        axis = d / D
+    else:
+        n = _norm(fallback_axis)
+        axis = fallback_axis / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])
+    if D <= radius:
+        return centre.copy(), radius, axis, True
+    along = D - radius * radius / D
+    rho = radius * math.sqrt(D * D - radius * radius) / D
+    return apex + along * axis, rho, axis, False
+
+
+@njit
+def circle_points(c: np.ndarray, rho: float, axis: np.ndarray, n: int, horizontal: bool) -> np.ndarray:
+    """``n`` points (n, 3) evenly spaced on a circle; ``horizontal`` keeps only the two whose
+    offset from ``c`` is level (OPEN-POINTS 20). Index 0 is the level point to the axis' right.
+    """
+    e1 = np.cross(axis, np.array([0.0, 0.0, -1.0]))  # level, square to the axis
+    if _norm(e1) < 1e-9:
+        e1 = np.cross(axis, np.array([1.0, 0.0, 0.0]))
+    e1 /= _norm(e1)
+    e2 = np.cross(axis, e1)
+    m = 2 if horizontal else n
+    out = np.empty((m, 3))
+    for k in range(m):
+        ang = 2.0 * math.pi * k / m
+        out[k] = c + rho * (math.cos(ang) * e1 + math.sin(ang) * e2)
+    return out
+
+
+@njit
+def inside_cone(apex: np.ndarray, v: np.ndarray, centre: np.ndarray, radius: float) -> bool:
+    """True when the ray from ``apex`` along ``v`` meets the sphere's cone (apex inside: True)."""
+    d = centre - apex
+    D = _norm(d)
+    if D <= radius:
+        return True
+    speed = _norm(v)
+    if speed == 0.0:
+        return False
+    cos_angle = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / (speed * D)
+    return cos_angle >= math.sqrt(D * D - radius * radius) / D  # angle <= asin(radius / D)
+
+
+@njit
+def closest_to_velocity(cands: np.ndarray, keep: np.ndarray, apex: np.ndarray, v: np.ndarray) -> int:
+    """Index of the kept candidate whose direction from the apex is nearest to ``v``
+    (Section 3: "the point closest to the velocity vector"); -1 when none is kept."""
+    best, best_cos = -1, -2.0
+    speed = _norm(v)
+    for k in range(cands.shape[0]):
+        if keep[k]:
+            d = cands[k] - apex
+            c = (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / max(_norm(d) * speed, 1e-300)
+            if c > best_cos:
+                best, best_cos = k, c
+    return best

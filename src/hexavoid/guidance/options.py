@@ -1,0 +1,91 @@
+"""Guidance settings and the decisions the paper leaves open (OPEN-POINTS 6 and 13-23).
+
+Every open point is a field here with its reason beside it. The ``paper`` profile is the
+literal reading of the paper's equations; where the paper does not cover a case, the value
+chosen is stated as ours. A profile only fills the fields a scenario leaves unset.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from hexavoid.validation import Model, PositiveFloat
+
+__all__ = ["Algorithm", "GuidanceParams", "PROFILES", "pack_guidance"]
+
+
+class Algorithm(str, Enum):
+    PROPOSED = "proposed"  # Section 5
+    BASELINE = "baseline"  # the previous collision-cone method [37] (OPEN-POINTS 21)
+    NONE = "none"  # fly to the goal: the reference for what avoidance bought
+
+
+# Values of the open points, by profile. "paper": the literal reading.
+PROFILES: dict[str, dict[str, Any]] = {
+    "paper": {
+        "speed_limit_mps": None,  # 13: eqs 7-15 and Table 1 write no speed limit
+        "inside_cone": "great_circle",  # 14: ours; the paper does not say
+        "zero_velocity": "track_clearance",  # 15: ours; the paper does not say
+        "all_pruned": "unpruned",  # 16: ours; the paper does not say
+        "avoid_hold_s": 0.0,  # 17: "heads back to the goal point from this moment"
+        "bounding": "farthest_pair",  # 19: eq 18 as written
+        "candidates": "3d",  # 20: the whole tangent circle, as Figure 4 draws it
+        "stop_rule": "goal_and_clear",  # 23: ours; the runs end "when the goal is reached"
+        "exact_transition": False,  # eq 20 as printed (no dt^2/2 position term)
+    },
+}
+
+
+class GuidanceParams(Model):
+    """The ``[guidance]`` section of a scenario."""
+
+    algorithm: Algorithm = Field(default=Algorithm.PROPOSED, strict=False)
+    profile: Literal["paper"] = "paper"
+    safety_margin_m: PositiveFloat = 2.0  # d_sm (Table 1)
+    detect_horizon_s: PositiveFloat = 30.0  # max Delta t_d (Table 1)
+    # OPEN-POINTS 6: the grid of Delta t_d and the pruning horizon Delta t_p are lost from
+    # Table 1. Ours: Delta t_d on the LiDAR period's grid; Delta t_p = 1 s on the same grid.
+    detect_step_s: PositiveFloat = 0.1
+    prune_horizon_s: float = Field(default=1.0, ge=0.0)
+    prune_step_s: PositiveFloat = 0.1
+    n_candidates: int = Field(default=36, ge=2)  # aiming points on the tangent circle (ours)
+    goal_tolerance_m: PositiveFloat = 0.2  # "reached the goal" (OPEN-POINTS 23, ours)
+    zero_speed_mps: PositiveFloat = 0.1  # below this the UAV's velocity is "~0" (15)
+    # --- open points filled from the profile when not given ---
+    speed_limit_mps: PositiveFloat | None = None
+    inside_cone: Literal["great_circle", "goal"] = "great_circle"
+    zero_velocity: Literal["track_clearance", "first"] = "track_clearance"
+    all_pruned: Literal["unpruned", "goal"] = "unpruned"
+    avoid_hold_s: float = Field(default=0.0, ge=0.0)
+    bounding: Literal["farthest_pair", "enclose_all"] = "farthest_pair"
+    candidates: Literal["3d", "horizontal"] = "3d"
+    stop_rule: Literal["goal_and_clear", "duration"] = "goal_and_clear"
+    exact_transition: bool = False
+
+    @model_validator(mode="before")
+    @classmethod
+    def _fill_from_profile(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("profile", "paper") in PROFILES:
+            return {**PROFILES[data.get("profile", "paper")], **data}
+        return data
+
+
+# Flat float array handed to the compiled guidance kernels, in this index order.
+(G_DET_H, G_DET_DT, G_PRUNE_H, G_PRUNE_DT, G_NCAND, G_ZERO_V, G_INSIDE_GOAL, G_ZV_FIRST,
+ G_PRUNED_GOAL, G_HORIZONTAL) = range(10)  # fmt: skip
+
+
+def pack_guidance(gp: GuidanceParams) -> np.ndarray:
+    """The settings the compiled kernels need, as a float array in the G_* order."""
+    return np.array(
+        [
+            gp.detect_horizon_s, gp.detect_step_s, gp.prune_horizon_s, gp.prune_step_s,
+            float(gp.n_candidates), gp.zero_speed_mps, float(gp.inside_cone == "goal"),
+            float(gp.zero_velocity == "first"), float(gp.all_pruned == "goal"),
+            float(gp.candidates == "horizontal"),
+        ]
+    )  # fmt: skip

@@ -1,0 +1,92 @@
+"""The proposed avoidance decision of paper Section 5 (Figures 4-5), one LiDAR frame at a time.
+
+It sees only what the UAV knows: its own position and velocity, the filter estimate and the
+running maximum of r_s. It never sees the true obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hexavoid.guidance.cone import circle_points, closest_to_velocity, tangent_circle
+from hexavoid.guidance.options import (
+    G_DET_DT, G_DET_H, G_HORIZONTAL, G_INSIDE_GOAL, G_NCAND, G_PRUNE_DT, G_PRUNE_H,
+    G_PRUNED_GOAL, G_ZERO_V, G_ZV_FIRST,
+)  # fmt: skip
+from hexavoid.jit import njit
+
+__all__ = ["predict_obstacle", "time_to_threat", "proposed_decision", "GOAL", "AVOID"]
+
+GOAL, AVOID = 0, 1  # guidance modes
+
+
+@njit
+def predict_obstacle(xhat: np.ndarray, dt: float) -> np.ndarray:
+    """eq 23: r_e = a dt^2 / 2 + v dt + r, from the estimate ``xhat`` (eq 19 order)."""
+    out = np.empty(3)
+    for k in range(3):
+        out[k] = 0.5 * xhat[3 * k + 2] * dt * dt + xhat[3 * k + 1] * dt + xhat[3 * k]
+    return out
+
+
+@njit
+def time_to_threat(
+    r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float, horizon: float, step: float
+) -> float:
+    """t_a: the first Delta t_d on the grid ``0, step, ..., horizon`` at which the predicted
+    obstacle (eq 23) comes within r_s of the predicted UAV (eq 24: r + v dt); -1 if none."""
+    n = int(round(horizon / step))
+    for j in range(n + 1):
+        dt = j * step
+        o = predict_obstacle(xhat, dt)
+        d2 = 0.0
+        for k in range(3):
+            e = o[k] - (r_uav[k] + v_uav[k] * dt)
+            d2 += e * e
+        if d2 < r_s * r_s:
+            return dt
+    return -1.0
+
+
+@njit
+def proposed_decision(
+    r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float, opts: np.ndarray
+) -> tuple[int, np.ndarray, float]:
+    """Mode (GOAL or AVOID), aiming point [m, NED] and t_a [s] (-1 when no threat)."""
+    aim = np.zeros(3)
+    t_a = time_to_threat(r_uav, v_uav, xhat, r_s, opts[G_DET_H], opts[G_DET_DT])
+    if t_a < 0.0:
+        return GOAL, aim, t_a
+    # the cone from the UAV now (t_0) to the predicted sphere at t_a (Figure 4c)
+    c_a = predict_obstacle(xhat, t_a)
+    v_obs = np.array([xhat[1], xhat[4], xhat[7]])
+    c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, -v_obs)
+    if inside and opts[G_INSIDE_GOAL] > 0.5:
+        return GOAL, aim, t_a
+    cands = circle_points(c, rho, axis, int(opts[G_NCAND]), opts[G_HORIZONTAL] > 0.5)
+    # pruning: drop candidates inside any predicted sphere over (t_a, t_a + Delta t_p]
+    n_p = int(round(opts[G_PRUNE_H] / opts[G_PRUNE_DT]))
+    m = cands.shape[0]
+    keep = np.ones(m, dtype=np.bool_)
+    clearance = np.full(m, np.inf)  # min distance to the predicted track, for OPEN-POINTS 15
+    for j in range(n_p + 1):
+        o = predict_obstacle(xhat, t_a + j * opts[G_PRUNE_DT])
+        for k in range(m):
+            d = math.sqrt(np.sum((cands[k] - o) ** 2))
+            clearance[k] = min(clearance[k], d)
+            if j > 0 and d < r_s:
+                keep[k] = False
+    if not keep.any():
+        if opts[G_PRUNED_GOAL] > 0.5:  # OPEN-POINTS 16
+            return GOAL, aim, t_a
+        keep[:] = True
+    speed = math.sqrt(np.sum(v_uav**2))
+    if speed >= opts[G_ZERO_V]:
+        best = closest_to_velocity(cands, keep, r_uav, v_uav)
+    elif opts[G_ZV_FIRST] > 0.5:  # OPEN-POINTS 15: the first kept candidate
+        best = int(np.argmax(keep))
+    else:  # OPEN-POINTS 15: the kept candidate farthest from the predicted track
+        best = int(np.argmax(np.where(keep, clearance, -1.0)))
+    return AVOID, cands[best].copy(), t_a

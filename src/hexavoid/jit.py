@@ -1,0 +1,29 @@
+"""One switch for compiling the hot path.
+
+Every hot-path function is decorated with :func:`njit`. It is numba's ``njit`` with an on-disk
+cache, so a second process loads the machine code instead of compiling it. Setting the
+environment variable ``NUMBA_DISABLE_JIT=1`` turns every decorated function back into the
+plain Python source it was written as: that is the *reference path*, and the tests check that
+both paths agree.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TypeVar
+
+import numba
+
+__all__ = ["njit", "jit_enabled"]
+
+F = TypeVar("F", bound=Callable[..., object])
+
+
+def njit(fn: F) -> F:
+    """Compile ``fn`` in nopython mode with an on-disk cache (identity when JIT is disabled)."""
+    return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+
+
+def jit_enabled() -> bool:
+    """True when numba compiles (``NUMBA_DISABLE_JIT`` is not set to 1)."""
+    return not numba.config.DISABLE_JIT

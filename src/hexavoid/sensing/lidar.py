@@ -1,0 +1,63 @@
+"""The LiDAR of paper eq 16: a rectangular pyramid along +x_body (OPEN-POINTS 10).
+
+A point is returned when, in the body frame, ``0 < x_b <= d_a``, ``|y_b| <= x_b tan(H/2)`` and
+``|z_b| <= x_b tan(V/2)``: range measured along the boresight, no occlusion.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hexavoid.frames import C_bn
+from hexavoid.jit import njit
+from hexavoid.params import LidarParams
+
+__all__ = ["pack_lidar", "visible_points", "could_see_sphere"]
+
+L_RANGE, L_TAN_H, L_TAN_V = 0, 1, 2
+
+
+def pack_lidar(lp: LidarParams) -> np.ndarray:
+    """Flat float array [range, tan(H/2), tan(V/2)]."""
+    return np.array(
+        [lp.range_m, math.tan(math.radians(lp.hfov_deg) / 2), math.tan(math.radians(lp.vfov_deg) / 2)]
+    )
+
+
+@njit
+def visible_points(points_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray) -> np.ndarray:
+    """The rows of ``points_ned`` (n, 3) inside the FoV pyramid of the UAV in state ``x_uav``."""
+    C = C_bn(x_uav[6], x_uav[7], x_uav[8])
+    n = points_ned.shape[0]
+    keep = np.empty(n, dtype=np.bool_)
+    count = 0
+    for i in range(n):
+        dx = points_ned[i, 0] - x_uav[0]
+        dy = points_ned[i, 1] - x_uav[1]
+        dz = points_ned[i, 2] - x_uav[2]
+        xb = C[0, 0] * dx + C[0, 1] * dy + C[0, 2] * dz
+        ok = xb > 0.0 and xb <= lid[L_RANGE]
+        if ok:
+            yb = C[1, 0] * dx + C[1, 1] * dy + C[1, 2] * dz
+            zb = C[2, 0] * dx + C[2, 1] * dy + C[2, 2] * dz
+            ok = abs(yb) <= xb * lid[L_TAN_H] and abs(zb) <= xb * lid[L_TAN_V]
+        keep[i] = ok
+        count += ok
+    out = np.empty((count, 3))
+    j = 0
+    for i in range(n):
+        if keep[i]:
+            out[j] = points_ned[i]
+            j += 1
+    return out
+
+
+@njit
+def could_see_sphere(c_ned: np.ndarray, radius: float, x_uav: np.ndarray, lid: np.ndarray) -> bool:
+    """False only when no point of a sphere can be in range: its nearest point along the
+    boresight is beyond ``d_a`` or it lies wholly behind the sensor. Exact-safe skip test."""
+    C = C_bn(x_uav[6], x_uav[7], x_uav[8])
+    xb = C[0, 0] * (c_ned[0] - x_uav[0]) + C[0, 1] * (c_ned[1] - x_uav[1]) + C[0, 2] * (c_ned[2] - x_uav[2])
+    return xb - radius <= lid[L_RANGE] and xb + radius > 0.0

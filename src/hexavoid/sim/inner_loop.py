@@ -1,0 +1,44 @@
+"""The 100 Hz part of the loop: control -> mixer -> vehicle, between two LiDAR frames."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hexavoid.jit import njit
+from hexavoid.vehicle.control import control
+from hexavoid.vehicle.dynamics import rk4_step
+from hexavoid.vehicle.mixer import mix
+
+__all__ = ["fly"]
+
+_SANE_STATE = 1e6  # |state| beyond this (or NaN) is divergence
+
+
+@njit
+def fly(
+    x: np.ndarray,
+    r_cmd_ned: np.ndarray,
+    psi_cmd: float,
+    ctl: np.ndarray,
+    veh: np.ndarray,
+    B: np.ndarray,
+    B_pinv: np.ndarray,
+    dt: float,
+    states: np.ndarray,
+    wrenches: np.ndarray,
+) -> tuple[np.ndarray, bool]:
+    """Advance ``states.shape[0]`` steps of ``dt`` [s] holding the guidance command.
+
+    Row k of ``states`` gets the state at the start of step k and row k of ``wrenches`` the
+    wrench the rotors made during it. Returns the final state and False on divergence.
+    """
+    for k in range(states.shape[0]):
+        states[k] = x
+        u_cmd = control(x, r_cmd_ned, psi_cmd, ctl, veh)
+        _, u = mix(u_cmd, B, B_pinv)
+        wrenches[k] = u
+        x = rk4_step(x, u, veh, dt)
+        for v in x:
+            if not (abs(v) < _SANE_STATE):
+                return x, False
+    return x, True

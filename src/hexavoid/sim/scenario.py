@@ -1,0 +1,160 @@
+"""Scenario files: TOML -> a validated, frozen :class:`Scenario` (SI units, NED).
+
+Files are data: parsed by ``tomllib`` and checked field by field, never evaluated. Unknown
+keys, wrong types, wrong vector lengths, NaN and infinities are refused with
+:class:`ScenarioError`, whose message names the field.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field, ValidationError, model_validator
+
+from hexavoid.errors import UserError
+from hexavoid.guidance.options import GuidanceParams
+from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
+from hexavoid.validation import Model, PositiveFloat, Vec3, format_validation_error
+
+__all__ = ["Scenario", "UavConfig", "ObstacleConfig", "ScenarioError", "load_scenario",
+           "builtin_path", "parse_toml", "apply_overrides", "BUILTINS"]
+
+BUILTINS = ("sim1", "sim2")
+
+
+class ScenarioError(UserError):
+    """A user's scenario or option is wrong; the message is one line naming the field."""
+
+
+class UavConfig(Model):
+    position_ned_m: Vec3 = (0.0, 0.0, -3.0)
+    goal_ned_m: Vec3 = (0.0, 0.0, -3.0)
+    yaw_deg: float = Field(default=0.0, ge=-180.0, le=180.0)
+
+
+class ObstacleConfig(Model):
+    radius_m: PositiveFloat
+    position_ned_m: Vec3
+    velocity_ned_mps: Vec3 = (0.0, 0.0, 0.0)
+    acceleration_ned_mps2: Vec3 = (0.0, 0.0, 0.0)
+    point_spacing_m: PositiveFloat = 0.1  # OPEN-POINTS 8
+
+
+class Scenario(Model):
+    name: str = "scenario"
+    duration_s: PositiveFloat
+    uav: UavConfig = UavConfig()
+    obstacles: list[ObstacleConfig] = Field(default_factory=list, max_length=1)
+    vehicle: VehicleParams = VehicleParams()
+    controller: ControllerParams = ControllerParams()
+    lidar: LidarParams = LidarParams()
+    estimator: EstimatorParams = EstimatorParams()
+    guidance: GuidanceParams = GuidanceParams()
+
+    @model_validator(mode="after")
+    def _rates_nest(self) -> Scenario:
+        ratio = self.lidar.period_s / self.controller.dt_s
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"lidar.period_s ({self.lidar.period_s}) must be a whole multiple of "
+                f"controller.dt_s ({self.controller.dt_s})"
+            )
+        return self
+
+    @property
+    def steps_per_frame(self) -> int:
+        return round(self.lidar.period_s / self.controller.dt_s)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of 100 Hz steps, a whole number of LiDAR frames covering ``duration_s``."""
+        spf = self.steps_per_frame
+        return -(-round(self.duration_s / self.controller.dt_s) // spf) * spf
+
+
+def builtin_path(name: str) -> Path:
+    """Path of a scenario shipped with the package, by name (``sim1``, ``sim2``, ``sim3``)."""
+    return Path(str(resources.files("hexavoid") / "scenarios" / "paper" / f"{name}.toml"))
+
+
+def parse_toml(source: str | Path, builtins: tuple[str, ...]) -> tuple[dict[str, Any], str]:
+    """Raw TOML table of a file or built-in name, and the label to use in messages."""
+    if isinstance(source, str) and source in builtins:
+        path = builtin_path(source)
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ScenarioError(
+                f"{source}: no such file, and not a built-in name (built-ins: {', '.join(builtins)})"
+            )
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8")), path.name
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{path.name}: not valid TOML: {err}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ScenarioError(f"{path.name}: cannot be read: {err}") from None
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word such as `baseline` is a string
+
+
+def apply_overrides(raw: dict[str, Any], model: type[Model], sets: list[str]) -> dict[str, Any]:
+    """Apply ``--set KEY=VALUE`` overrides to a raw table; KEY must name a field of ``model``.
+
+    VALUE is read as a TOML value (``2.5``, ``[1, 2, 3]``, ``true``), or else as a string.
+    """
+    for item in sets:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ScenarioError(f"--set {item!r}: expected KEY=VALUE")
+        parts = key.strip().split(".")
+        node: Any = raw
+        cls: Any = model
+        for depth, part in enumerate(parts):
+            last = depth == len(parts) - 1
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ScenarioError(f"--set {key}: no element {part!r}")
+                idx: Any = int(part)
+            else:
+                fields = getattr(cls, "model_fields", None)
+                if fields is None or part not in fields:
+                    raise ScenarioError(f"--set {key}: no such field {part!r}")
+                idx = part
+                ann = fields[part].annotation
+                cls = _model_in(ann)
+            if last:
+                node[idx] = _parse_value(text)
+            else:
+                if isinstance(node, dict) and idx not in node:
+                    node[idx] = {} if cls is not None else node.get(idx)
+                node = node[idx]
+    return raw
+
+
+def _model_in(annotation: Any) -> Any:
+    """The Model class inside an annotation (``X`` or ``list[X]``), else None."""
+    if isinstance(annotation, type) and issubclass(annotation, Model):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def load_scenario(source: str | Path, sets: list[str] | None = None) -> Scenario:
+    """A validated scenario from a TOML file or built-in name, with ``--set`` overrides."""
+    raw, label = parse_toml(source, BUILTINS)
+    raw = apply_overrides(raw, Scenario, sets or [])
+    try:
+        return Scenario.model_validate(raw)
+    except ValidationError as err:
+        raise ScenarioError(format_validation_error(err, prefix=f"{label}: ")) from None

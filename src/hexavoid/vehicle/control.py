@@ -1,0 +1,76 @@
+"""PD position, altitude and attitude control (paper eqs 7-15) with the errata of OPEN-POINTS 1-5.
+
+Inputs: state ``x`` (see :mod:`hexavoid.vehicle.dynamics`), the desired position
+``r_cmd_ned`` [m] and yaw ``psi_cmd`` [rad]. Output: the wrench ``T, L, M, N`` to allocate.
+Gains travel to compiled code as a flat array built by :func:`pack_controller`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hexavoid.frames import C_bn, wrap_angle
+from hexavoid.jit import njit
+from hexavoid.params import ControllerParams
+from hexavoid.vehicle.dynamics import V_G, V_JX, V_JY, V_JZ, V_MASS
+
+__all__ = ["pack_controller", "control"]
+
+(C_WV, C_ZV, C_WH, C_ZH, C_WPHI, C_ZPHI, C_WTH, C_ZTH, C_WPSI, C_ZPSI, C_TILT, C_VMAX) = range(12)
+
+
+def pack_controller(cp: ControllerParams, speed_limit_mps: float | None) -> np.ndarray:
+    """Flat float array of the gains in the C_* order; ``speed_limit_mps=None`` -> no limit."""
+    return np.array(
+        [
+            cp.omega_v_radps, cp.zeta_v, cp.omega_h_radps, cp.zeta_h,
+            cp.omega_phi_radps, cp.zeta_phi, cp.omega_theta_radps, cp.zeta_theta,
+            cp.omega_psi_radps, cp.zeta_psi, math.radians(cp.tilt_limit_deg),
+            -1.0 if speed_limit_mps is None else speed_limit_mps,
+        ]
+    )  # fmt: skip
+
+
+@njit
+def _clip(a: float, lim: float) -> float:
+    return min(max(a, -lim), lim)
+
+
+@njit
+def control(
+    x: np.ndarray, r_cmd_ned: np.ndarray, psi_cmd: float, ctl: np.ndarray, veh: np.ndarray
+) -> np.ndarray:
+    """The commanded wrench [T, L, M, N] (eqs 7-15)."""
+    phi, theta, psi = x[6], x[7], x[8]
+    p, q, r = x[9], x[10], x[11]
+    C = C_bn(phi, theta, psi)
+    v_ned = C.T @ x[3:6]
+    m, g = veh[V_MASS], veh[V_G]
+    wv, zv, wh, zh = ctl[C_WV], ctl[C_ZV], ctl[C_WH], ctl[C_ZH]
+    # eq 7: T = m (2 zv wv z_dot + wv^2 (z - z_d) + g) / (cos phi cos theta)
+    T = m * (2 * zv * wv * v_ned[2] + wv**2 * (x[2] - r_cmd_ned[2]) + g) / (
+        math.cos(phi) * math.cos(theta)
+    )
+    # eqs 8-9 written as a velocity loop: a = 2 zh wh (v_cmd - v), v_cmd = wh/(2 zh) (r_d - r);
+    # identical to the paper unless a speed limit (OPEN-POINTS 13) clips |v_cmd|.
+    vx_cmd = wh / (2 * zh) * (r_cmd_ned[0] - x[0])
+    vy_cmd = wh / (2 * zh) * (r_cmd_ned[1] - x[1])
+    vmax = ctl[C_VMAX]
+    speed_cmd = math.hypot(vx_cmd, vy_cmd)
+    if vmax > 0.0 and speed_cmd > vmax:
+        vx_cmd *= vmax / speed_cmd
+        vy_cmd *= vmax / speed_cmd
+    a_cmd_ned = np.array([2 * zh * wh * (vx_cmd - v_ned[0]), 2 * zh * wh * (vy_cmd - v_ned[1]), 0.0])
+    a_cmd_body = C @ a_cmd_ned  # eq 10
+    tilt = ctl[C_TILT]
+    phi_d = _clip(math.atan2(a_cmd_body[1], g), tilt)  # eq 11, limited to +-20 deg
+    theta_d = _clip(math.atan2(-a_cmd_body[0], g), tilt)  # eq 12
+    u = np.empty(4)
+    u[0] = T
+    u[1] = veh[V_JX] * (-2 * ctl[C_ZPHI] * ctl[C_WPHI] * p + ctl[C_WPHI] ** 2 * (phi_d - phi))  # 13
+    u[2] = veh[V_JY] * (-2 * ctl[C_ZTH] * ctl[C_WTH] * q + ctl[C_WTH] ** 2 * (theta_d - theta))  # 14
+    # eq 15 with the yaw rate r (OPEN-POINTS 1) and a wrapped yaw error (OPEN-POINTS 3)
+    u[3] = veh[V_JZ] * (-2 * ctl[C_ZPSI] * ctl[C_WPSI] * r + ctl[C_WPSI] ** 2 * wrap_angle(psi_cmd - psi))
+    return u

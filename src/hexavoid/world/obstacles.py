@@ -1,0 +1,55 @@
+"""Obstacles: a rigid surface point cloud that moves with constant acceleration.
+
+The paper's obstacle "consists of a point cloud that represents its external surface" (Sec 2.3);
+its density is not given (OPEN-POINTS 8): the spacing is an option, 0.1 m by default.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["sphere_surface_points", "Obstacle"]
+
+
+def sphere_surface_points(radius_m: float, spacing_m: float) -> np.ndarray:
+    """Points (n, 3) [m] spread evenly over a sphere's surface, about its centre.
+
+    A Fibonacci lattice with ``n = round(4 pi R^2 / spacing^2)`` points, so neighbours sit
+    about ``spacing_m`` apart. Deterministic: the same arguments give the same cloud.
+    """
+    if radius_m <= 0 or spacing_m <= 0:
+        raise ValueError(f"radius and spacing must be > 0, got {radius_m!r}, {spacing_m!r}")
+    n = max(4, round(4.0 * math.pi * radius_m**2 / spacing_m**2))
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    rho = np.sqrt(1.0 - z * z)
+    lon = math.pi * (3.0 - math.sqrt(5.0)) * i
+    return radius_m * np.column_stack((rho * np.cos(lon), rho * np.sin(lon), z))
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A sphere moving as ``r(t) = r0 + v0 t + a t^2 / 2`` in NED [m, m/s, m/s^2]."""
+
+    radius_m: float
+    r0_ned: np.ndarray
+    v0_ned: np.ndarray
+    a_ned: np.ndarray
+    surface_body: np.ndarray  # (n, 3) surface points about the centre, fixed orientation
+
+    def position(self, t_s: float) -> np.ndarray:
+        return self.r0_ned + self.v0_ned * t_s + 0.5 * self.a_ned * t_s * t_s
+
+    def velocity(self, t_s: float) -> np.ndarray:
+        return self.v0_ned + self.a_ned * t_s
+
+    def points(self, t_s: float) -> np.ndarray:
+        """Surface points in NED at time ``t_s`` [s], shape (n, 3)."""
+        return self.surface_body + self.position(t_s)
+
+    def surface_distance(self, r_ned: np.ndarray, t_s: float) -> float:
+        """Distance [m] from ``r_ned`` to the surface, 0 at or inside it (OPEN-POINTS 9)."""
+        return max(0.0, float(np.linalg.norm(r_ned - self.position(t_s))) - self.radius_m)
