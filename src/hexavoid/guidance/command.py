@@ -57,6 +57,8 @@ class Guidance:
             r_s = radius_m + gp.safety_margin_m  # eq 18, this frame's sphere
             mode, aim = baseline_decision(r_uav, v_uav, centre_ned, r_s, self.opts)
             facing = centre_ned
+        if mode == GOAL:
+            aim = self.goal
         if mode == AVOID:
             self.aim = aim
             self.hold_until_s = t_s + gp.avoid_hold_s

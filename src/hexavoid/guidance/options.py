@@ -28,14 +28,19 @@ class Algorithm(str, Enum):
 PROFILES: dict[str, dict[str, Any]] = {
     "paper": {
         "speed_limit_mps": None,  # 13: eqs 7-15 and Table 1 write no speed limit
-        "inside_cone": "great_circle",  # 14: ours; the paper does not say
+        "inside_cone": "escape_circle",  # 14: ours; the paper does not say
         "zero_velocity": "track_clearance",  # 15: ours; the paper does not say
         "all_pruned": "unpruned",  # 16: ours; the paper does not say
         "avoid_hold_s": 0.0,  # 17: "heads back to the goal point from this moment"
         "bounding": "farthest_pair",  # 19: eq 18 as written
         "candidates": "3d",  # 20: the whole tangent circle, as Figure 4 draws it
         "stop_rule": "goal_and_clear",  # 23: ours; the runs end "when the goal is reached"
-        "exact_transition": False,  # eq 20 as printed (no dt^2/2 position term)
+        # OPEN-POINTS 11 (settled): eq 22's virtual measurement equals the filter's prediction,
+        # which holds only with the dt^2/2 term that eq 20 as printed lacks. With the printed
+        # matrix the two disagree by dt^2/2 a and the estimate grows without bound while the
+        # obstacle is out of view (measured: x2.2 per frame in Sim I), which the paper's
+        # Figures 8 and 11 do not show. So the paper profile takes the exact transition.
+        "exact_transition": True,
     },
 }
 
@@ -57,14 +62,17 @@ class GuidanceParams(Model):
     zero_speed_mps: PositiveFloat = 0.1  # below this the UAV's velocity is "~0" (15)
     # --- open points filled from the profile when not given ---
     speed_limit_mps: PositiveFloat | None = None
-    inside_cone: Literal["great_circle", "goal"] = "great_circle"
+    # 14: "escape_circle": radius r_s about the point of the predicted track nearest the UAV,
+    # square to the obstacle's velocity (sideways out of its path); "great_circle": the
+    # predicted sphere's circle square to the line of sight; "goal": no avoidance.
+    inside_cone: Literal["escape_circle", "great_circle", "goal"] = "escape_circle"
     zero_velocity: Literal["track_clearance", "first"] = "track_clearance"
     all_pruned: Literal["unpruned", "goal"] = "unpruned"
     avoid_hold_s: float = Field(default=0.0, ge=0.0)
     bounding: Literal["farthest_pair", "enclose_all"] = "farthest_pair"
     candidates: Literal["3d", "horizontal"] = "3d"
     stop_rule: Literal["goal_and_clear", "duration"] = "goal_and_clear"
-    exact_transition: bool = False
+    exact_transition: bool = True
 
     @model_validator(mode="before")
     @classmethod
@@ -76,7 +84,7 @@ class GuidanceParams(Model):
 
 # Flat float array handed to the compiled guidance kernels, in this index order.
 (G_DET_H, G_DET_DT, G_PRUNE_H, G_PRUNE_DT, G_NCAND, G_ZERO_V, G_INSIDE_GOAL, G_ZV_FIRST,
- G_PRUNED_GOAL, G_HORIZONTAL) = range(10)  # fmt: skip
+ G_PRUNED_GOAL, G_HORIZONTAL, G_INSIDE_ESCAPE) = range(11)  # fmt: skip
 
 
 def pack_guidance(gp: GuidanceParams) -> np.ndarray:
@@ -86,6 +94,6 @@ def pack_guidance(gp: GuidanceParams) -> np.ndarray:
             gp.detect_horizon_s, gp.detect_step_s, gp.prune_horizon_s, gp.prune_step_s,
             float(gp.n_candidates), gp.zero_speed_mps, float(gp.inside_cone == "goal"),
             float(gp.zero_velocity == "first"), float(gp.all_pruned == "goal"),
-            float(gp.candidates == "horizontal"),
+            float(gp.candidates == "horizontal"), float(gp.inside_cone == "escape_circle"),
         ]
     )  # fmt: skip

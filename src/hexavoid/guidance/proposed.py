@@ -12,7 +12,7 @@ import numpy as np
 
 from hexavoid.guidance.cone import circle_points, closest_to_velocity, tangent_circle
 from hexavoid.guidance.options import (
-    G_DET_DT, G_DET_H, G_HORIZONTAL, G_INSIDE_GOAL, G_NCAND, G_PRUNE_DT, G_PRUNE_H,
+    G_DET_DT, G_DET_H, G_HORIZONTAL, G_INSIDE_ESCAPE, G_INSIDE_GOAL, G_NCAND, G_PRUNE_DT, G_PRUNE_H,
     G_PRUNED_GOAL, G_ZERO_V, G_ZV_FIRST,
 )  # fmt: skip
 from hexavoid.jit import njit
@@ -65,6 +65,13 @@ def proposed_decision(
     c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, -v_obs)
     if inside and opts[G_INSIDE_GOAL] > 0.5:
         return GOAL, aim, t_a
+    speed_obs = math.sqrt(np.sum(v_obs**2))
+    if inside and opts[G_INSIDE_ESCAPE] > 0.5 and speed_obs > 1e-9:
+        # OPEN-POINTS 14, ours: circle of radius r_s about the predicted track's point nearest
+        # the UAV, square to the track: sideways out of the obstacle's path
+        axis = v_obs / speed_obs
+        c = c_a + np.sum((r_uav - c_a) * axis) * axis
+        rho = r_s
     cands = circle_points(c, rho, axis, int(opts[G_NCAND]), opts[G_HORIZONTAL] > 0.5)
     # pruning: drop candidates inside any predicted sphere over (t_a, t_a + Delta t_p]
     n_p = int(round(opts[G_PRUNE_H] / opts[G_PRUNE_DT]))
