@@ -21,9 +21,9 @@ F = TypeVar("F", bound=Callable[..., object])
 
 def njit(fn: F) -> F:
     """Compile ``fn`` in nopython mode with an on-disk cache (identity when JIT is disabled)."""
-    return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+    return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[return-value]
 
 
 def jit_enabled() -> bool:
     """True when numba compiles (``NUMBA_DISABLE_JIT`` is not set to 1)."""
-    return not numba.config.DISABLE_JIT
+    return not numba.config.DISABLE_JIT  # type: ignore[attr-defined]

@@ -65,9 +65,16 @@ class EstimatorParams(Model):
     # OPEN-POINTS 18: "zero" is Table 1's x0; "first_measurement" starts at the first centre.
     init: Literal["zero", "first_measurement"] = "zero"
 
-    @field_validator("p0_diag", "q_diag", "r_diag_m2")
+    @field_validator("p0_diag", "q_diag")
     @classmethod
     def _variances_nonnegative(cls, v: tuple[float, ...]) -> tuple[float, ...]:
         if min(v) < 0.0:
             raise ValueError(f"variances must be >= 0, got {min(v)!r}")
+        return v
+
+    @field_validator("r_diag_m2")
+    @classmethod
+    def _noise_positive(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if min(v) <= 0.0:  # R > 0 keeps the innovation covariance invertible
+            raise ValueError(f"measurement variances must be > 0, got {min(v)!r}")
         return v

@@ -46,9 +46,7 @@ def _vector(n: int) -> Any:
 
 
 Vec3 = Annotated[tuple[float, float, float], _vector(3)]
-Vec9 = Annotated[
-    tuple[float, float, float, float, float, float, float, float, float], _vector(9)
-]
+Vec9 = Annotated[tuple[float, float, float, float, float, float, float, float, float], _vector(9)]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegFloat = Annotated[float, Field(ge=0.0)]
 

@@ -16,22 +16,40 @@ __all__ = ["command"]
 
 @click.command("run")
 @click.argument("scenario")
-@click.option("--out", "out", type=click.Path(path_type=Path), default=None,
-              help="Output folder [default: runs/<scenario name>].")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="Override any scenario field, e.g. guidance.algorithm=baseline (repeatable).")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder [default: runs/<scenario name>].",
+)
+@click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override any scenario field, e.g. guidance.algorithm=baseline (repeatable).",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bool) -> None:
     """Run SCENARIO (a TOML file or a built-in name: sim1, sim2)."""
     sc = load_scenario(scenario, list(sets))
     out = prepare_out_dir(out or Path("runs") / sc.name)
     result = simulate(sc)
+    if result.message:
+        click.echo(f"hexavoid: note: {result.message}", err=True)
     write_run(result, out)
     if not no_plots:
         from hexavoid.plots.run import plot_run
 
         plot_run(result, out / "figures")
     s = result.summary
-    click.echo(json.dumps({k: s[k] for k in ("scenario", "algorithm", "exit_status",
-                                              "min_separation_m", "collided")}))
+    click.echo(
+        json.dumps(
+            {
+                k: s[k]
+                for k in ("scenario", "algorithm", "exit_status", "min_separation_m", "collided")
+            }
+        )
+    )
     click.echo(f"wrote {out / 'summary.json'}")

@@ -11,14 +11,24 @@ import numpy as np
 
 from hexavoid.jit import njit
 
-__all__ = ["transition_matrix", "measurement_matrix", "kf_predict", "kf_update",
-           "virtual_measurement", "position", "velocity", "acceleration"]
+__all__ = [
+    "transition_matrix",
+    "measurement_matrix",
+    "kf_predict",
+    "kf_update",
+    "virtual_measurement",
+    "position",
+    "velocity",
+    "acceleration",
+]
 
 
 def transition_matrix(dt_s: float, exact: bool) -> np.ndarray:
     """F (9x9). ``exact=False`` is eq 20 as printed: position gains ``dt x_dot`` only, without
     the ``dt^2/2 x_ddot`` term of constant acceleration; ``exact=True`` adds it."""
-    block = np.array([[1.0, dt_s, 0.5 * dt_s**2 if exact else 0.0], [0.0, 1.0, dt_s], [0.0, 0.0, 1.0]])
+    block = np.array(
+        [[1.0, dt_s, 0.5 * dt_s**2 if exact else 0.0], [0.0, 1.0, dt_s], [0.0, 0.0, 1.0]]
+    )
     return np.kron(np.eye(3), block)
 
 
@@ -30,7 +40,9 @@ def measurement_matrix() -> np.ndarray:
 
 
 @njit
-def kf_predict(x: np.ndarray, P: np.ndarray, F: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def kf_predict(
+    x: np.ndarray, P: np.ndarray, F: np.ndarray, Q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Time update: ``x = F x``, ``P = F P F^T + Q``."""
     return F @ x, F @ P @ F.T + Q
 

@@ -10,8 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from hexavoid.estimation.kalman import (
-    kf_predict, kf_update, measurement_matrix, transition_matrix, virtual_measurement,
-)  # fmt: skip
+    kf_predict,
+    kf_update,
+    measurement_matrix,
+    transition_matrix,
+    virtual_measurement,
+)
 from hexavoid.params import EstimatorParams
 
 __all__ = ["Track"]

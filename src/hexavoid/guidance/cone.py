@@ -47,7 +47,9 @@ def tangent_circle(
 
 
 @njit
-def circle_points(c: np.ndarray, rho: float, axis: np.ndarray, n: int, horizontal: bool) -> np.ndarray:
+def circle_points(
+    c: np.ndarray, rho: float, axis: np.ndarray, n: int, horizontal: bool
+) -> np.ndarray:
     """``n`` points (n, 3) evenly spaced on a circle; ``horizontal`` keeps only the two whose
     offset from ``c`` is level (OPEN-POINTS 20). Index 0 is the level point to the axis' right.
     """
@@ -79,7 +81,9 @@ def inside_cone(apex: np.ndarray, v: np.ndarray, centre: np.ndarray, radius: flo
 
 
 @njit
-def closest_to_velocity(cands: np.ndarray, keep: np.ndarray, apex: np.ndarray, v: np.ndarray) -> int:
+def closest_to_velocity(
+    cands: np.ndarray, keep: np.ndarray, apex: np.ndarray, v: np.ndarray
+) -> int:
     """Index of the kept candidate whose direction from the apex is nearest to ``v``
     (Section 3: "the point closest to the velocity vector"); -1 when none is kept."""
     best, best_cos = -1, -2.0

@@ -7,7 +7,7 @@ chosen is stated as ours. A profile only fills the fields a scenario leaves unse
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from typing import Any, Literal
 
 import numpy as np
@@ -18,7 +18,7 @@ from hexavoid.validation import Model, PositiveFloat
 __all__ = ["Algorithm", "GuidanceParams", "PROFILES", "pack_guidance"]
 
 
-class Algorithm(str, Enum):
+class Algorithm(StrEnum):
     PROPOSED = "proposed"  # Section 5
     BASELINE = "baseline"  # the previous collision-cone method [37] (OPEN-POINTS 21)
     NONE = "none"  # fly to the goal: the reference for what avoidance bought
@@ -38,7 +38,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         # OPEN-POINTS 11 (settled): eq 22's virtual measurement equals the filter's prediction,
         # which holds only with the dt^2/2 term that eq 20 as printed lacks. With the printed
         # matrix the two disagree by dt^2/2 a and the estimate grows without bound while the
-        # obstacle is out of view (measured: x2.2 per frame in Sim I), which the paper's
+        # obstacle is out of view (measured: about x1.5 per frame in Sim I), which the paper's
         # Figures 8 and 11 do not show. So the paper profile takes the exact transition.
         "exact_transition": True,
     },

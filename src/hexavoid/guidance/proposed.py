@@ -12,9 +12,18 @@ import numpy as np
 
 from hexavoid.guidance.cone import circle_points, closest_to_velocity, tangent_circle
 from hexavoid.guidance.options import (
-    G_DET_DT, G_DET_H, G_HORIZONTAL, G_INSIDE_ESCAPE, G_INSIDE_GOAL, G_NCAND, G_PRUNE_DT, G_PRUNE_H,
-    G_PRUNED_GOAL, G_ZERO_V, G_ZV_FIRST,
-)  # fmt: skip
+    G_DET_DT,
+    G_DET_H,
+    G_HORIZONTAL,
+    G_INSIDE_ESCAPE,
+    G_INSIDE_GOAL,
+    G_NCAND,
+    G_PRUNE_DT,
+    G_PRUNE_H,
+    G_PRUNED_GOAL,
+    G_ZERO_V,
+    G_ZV_FIRST,
+)
 from hexavoid.jit import njit
 
 __all__ = ["predict_obstacle", "time_to_threat", "proposed_decision", "GOAL", "AVOID"]

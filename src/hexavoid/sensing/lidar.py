@@ -22,7 +22,11 @@ L_RANGE, L_TAN_H, L_TAN_V = 0, 1, 2
 def pack_lidar(lp: LidarParams) -> np.ndarray:
     """Flat float array [range, tan(H/2), tan(V/2)]."""
     return np.array(
-        [lp.range_m, math.tan(math.radians(lp.hfov_deg) / 2), math.tan(math.radians(lp.vfov_deg) / 2)]
+        [
+            lp.range_m,
+            math.tan(math.radians(lp.hfov_deg) / 2),
+            math.tan(math.radians(lp.vfov_deg) / 2),
+        ]
     )
 
 
@@ -59,5 +63,9 @@ def could_see_sphere(c_ned: np.ndarray, radius: float, x_uav: np.ndarray, lid: n
     """False only when no point of a sphere can be in range: its nearest point along the
     boresight is beyond ``d_a`` or it lies wholly behind the sensor. Exact-safe skip test."""
     C = C_bn(x_uav[6], x_uav[7], x_uav[8])
-    xb = C[0, 0] * (c_ned[0] - x_uav[0]) + C[0, 1] * (c_ned[1] - x_uav[1]) + C[0, 2] * (c_ned[2] - x_uav[2])
+    xb = (
+        C[0, 0] * (c_ned[0] - x_uav[0])
+        + C[0, 1] * (c_ned[1] - x_uav[1])
+        + C[0, 2] * (c_ned[2] - x_uav[2])
+    )
     return xb - radius <= lid[L_RANGE] and xb + radius > 0.0

@@ -79,7 +79,13 @@ def simulate(sc: Scenario) -> SimResult:
     wrenches = np.full((n_total, 4), np.nan)
     n_frames = n_total // spf
     frame = np.full((n_frames, 4 + 9 + 3 + 3), np.nan)  # cmd, est, meas, r_s/n_visible/mode
-    status, message, k_end = ExitStatus.TIME_LIMIT, "", n_total
+    # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
+    notes = [
+        f"the UAV starts inside obstacle {i}: contact from t = 0"
+        for i, ob in enumerate(obstacles)
+        if ob.surface_distance(x[0:3], 0.0) == 0.0
+    ]
+    status, k_end = ExitStatus.TIME_LIMIT, n_total
     for f in range(n_frames):
         k0 = f * spf
         t_s = k0 * dt
@@ -104,22 +110,23 @@ def simulate(sc: Scenario) -> SimResult:
             and np.linalg.norm(v_ned) < _SETTLED_SPEED_MPS
             and _clear(obstacles, t_s, x[0:3], v_ned)
         ):  # fmt: skip
-            status, message, k_end = ExitStatus.GOAL_REACHED, "", k0 + 1
+            status, k_end = ExitStatus.GOAL_REACHED, k0 + 1
             states[k0] = x
             break
         x, ok = fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[k0 : k0 + spf],
                     wrenches[k0 : k0 + spf])  # fmt: skip
         if not ok:
             status, k_end = ExitStatus.DIVERGED, k0 + spf
-            message = f"state diverged between t={t_s:.2f} s and t={(k0 + spf) * dt:.2f} s"
+            notes.append(f"state diverged between t={t_s:.2f} s and t={(k0 + spf) * dt:.2f} s")
             break
     trace = _assemble(sc, obstacles, states[:k_end], wrenches[:k_end], frame, spf, dt)
     return SimResult(
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=status, trace=trace, safety_margin_m=gp.safety_margin_m,
         duration_s=sc.duration_s, goal_tolerance_m=gp.goal_tolerance_m,
-        goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s,
-        wall_time_s=time.perf_counter() - wall0, message=message,
+        goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s, step_s=dt,
+        obstacle_radius_m=obstacles[0].radius_m if obstacles else None,
+        wall_time_s=time.perf_counter() - wall0, message="; ".join(notes),
     )  # fmt: skip
 
 
@@ -133,7 +140,14 @@ def _assemble(
     per_step = np.repeat(frame, spf, axis=0)[:n]
     phi, theta, psi = states[:, 6], states[:, 7], states[:, 8]
     # v_ned = C_bn^T v_body, vectorised (eq 1)
-    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    cf, sf, ct, st, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(theta),
+        np.sin(theta),
+        np.cos(psi),
+        np.sin(psi),
+    )
     u, v, w = states[:, 3], states[:, 4], states[:, 5]
     vn = ct * cp * u + (-cf * sp + sf * st * cp) * v + (sf * sp + cf * st * cp) * w
     ve = ct * sp * u + (cf * cp + sf * st * sp) * v + (-sf * cp + cf * st * sp) * w

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -12,7 +12,7 @@ import numpy as np
 __all__ = ["ExitStatus", "SimResult", "TRACE_COLUMNS", "intervals_of"]
 
 
-class ExitStatus(str, Enum):
+class ExitStatus(StrEnum):
     GOAL_REACHED = "goal_reached"  # the stop rule fired (OPEN-POINTS 23)
     TIME_LIMIT = "time_limit"  # duration_s elapsed
     DIVERGED = "diverged"  # the state became NaN or left any sane bound
@@ -65,6 +65,8 @@ class SimResult:
     goal_tolerance_m: float
     goal_ned_m: tuple[float, float, float]
     frame_period_s: float
+    step_s: float
+    obstacle_radius_m: float | None = None  # the (first) obstacle's true radius
     wall_time_s: float = 0.0
     message: str = ""
     summary: dict[str, Any] = field(init=False)
@@ -81,7 +83,7 @@ class SimResult:
         i_min = int(np.nanargmin(sep)) if has_obs else 0
         min_sep = float(sep[i_min]) if has_obs else math.inf
         seen = np.flatnonzero(tr["n_visible"] > 0)
-        avoid = intervals_of(t, tr["mode"] == 1, self.frame_period_s)
+        avoid = intervals_of(t, tr["mode"] == 1, self.step_s)
         # goal reached: first time within tolerance after the last avoidance interval
         t_after = avoid[-1][1] if avoid else 0.0
         r = np.column_stack((tr["x_ned_m"], tr["y_ned_m"], tr["z_ned_m"]))
@@ -103,6 +105,6 @@ class SimResult:
             "avoidance_intervals_s": avoid,
             "goal_reached_time_s": round(float(t[reached[0]]), 6) if reached.size else None,
             "max_speed_mps": round(float(speed.max()), 6) if speed.size else None,
-            "duration_s": round(float(t[-1]) if t.size else 0.0, 6),
+            "duration_s": round(t.size * self.step_s, 6),  # simulated time
             "wall_time_s": round(self.wall_time_s, 6),
         }

@@ -19,8 +19,17 @@ from hexavoid.guidance.options import GuidanceParams
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.validation import Model, PositiveFloat, Vec3, format_validation_error
 
-__all__ = ["Scenario", "UavConfig", "ObstacleConfig", "ScenarioError", "load_scenario",
-           "builtin_path", "parse_toml", "apply_overrides", "BUILTINS"]
+__all__ = [
+    "Scenario",
+    "UavConfig",
+    "ObstacleConfig",
+    "ScenarioError",
+    "load_scenario",
+    "builtin_path",
+    "parse_toml",
+    "apply_overrides",
+    "BUILTINS",
+]
 
 BUILTINS = ("sim1", "sim2")
 
@@ -88,7 +97,8 @@ def parse_toml(source: str | Path, builtins: tuple[str, ...]) -> tuple[dict[str,
         path = Path(source)
         if not path.is_file():
             raise ScenarioError(
-                f"{source}: no such file, and not a built-in name (built-ins: {', '.join(builtins)})"
+                f"{source}: no such file, and not a built-in name "
+                f"(built-ins: {', '.join(builtins)})"
             )
     try:
         return tomllib.loads(path.read_text(encoding="utf-8")), path.name

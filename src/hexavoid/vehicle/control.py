@@ -50,8 +50,10 @@ def control(
     m, g = veh[V_MASS], veh[V_G]
     wv, zv, wh, zh = ctl[C_WV], ctl[C_ZV], ctl[C_WH], ctl[C_ZH]
     # eq 7: T = m (2 zv wv z_dot + wv^2 (z - z_d) + g) / (cos phi cos theta)
-    T = m * (2 * zv * wv * v_ned[2] + wv**2 * (x[2] - r_cmd_ned[2]) + g) / (
-        math.cos(phi) * math.cos(theta)
+    T = (
+        m
+        * (2 * zv * wv * v_ned[2] + wv**2 * (x[2] - r_cmd_ned[2]) + g)
+        / (math.cos(phi) * math.cos(theta))
     )
     # eqs 8-9 written as a velocity loop: a = 2 zh wh (v_cmd - v), v_cmd = wh/(2 zh) (r_d - r);
     # identical to the paper unless a speed limit (OPEN-POINTS 13) clips |v_cmd|.
@@ -62,7 +64,9 @@ def control(
     if vmax > 0.0 and speed_cmd > vmax:
         vx_cmd *= vmax / speed_cmd
         vy_cmd *= vmax / speed_cmd
-    a_cmd_ned = np.array([2 * zh * wh * (vx_cmd - v_ned[0]), 2 * zh * wh * (vy_cmd - v_ned[1]), 0.0])
+    a_cmd_ned = np.array(
+        [2 * zh * wh * (vx_cmd - v_ned[0]), 2 * zh * wh * (vy_cmd - v_ned[1]), 0.0]
+    )
     a_cmd_body = C @ a_cmd_ned  # eq 10
     tilt = ctl[C_TILT]
     phi_d = _clip(math.atan2(a_cmd_body[1], g), tilt)  # eq 11, limited to +-20 deg
@@ -70,7 +74,11 @@ def control(
     u = np.empty(4)
     u[0] = T
     u[1] = veh[V_JX] * (-2 * ctl[C_ZPHI] * ctl[C_WPHI] * p + ctl[C_WPHI] ** 2 * (phi_d - phi))  # 13
-    u[2] = veh[V_JY] * (-2 * ctl[C_ZTH] * ctl[C_WTH] * q + ctl[C_WTH] ** 2 * (theta_d - theta))  # 14
+    u[2] = veh[V_JY] * (
+        -2 * ctl[C_ZTH] * ctl[C_WTH] * q + ctl[C_WTH] ** 2 * (theta_d - theta)
+    )  # 14
     # eq 15 with the yaw rate r (OPEN-POINTS 1) and a wrapped yaw error (OPEN-POINTS 3)
-    u[3] = veh[V_JZ] * (-2 * ctl[C_ZPSI] * ctl[C_WPSI] * r + ctl[C_WPSI] ** 2 * wrap_angle(psi_cmd - psi))
+    u[3] = veh[V_JZ] * (
+        -2 * ctl[C_ZPSI] * ctl[C_WPSI] * r + ctl[C_WPSI] ** 2 * wrap_angle(psi_cmd - psi)
+    )
     return u

@@ -1,0 +1,112 @@
+"""``hexavoid paper``: Simulations I, II (three algorithms) and III, and the report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hexavoid.report import ablation_section, report, sim1_section, sim2_section, sim3_section
+from hexavoid.sim.loop import simulate
+from hexavoid.sim.output import prepare_out_dir, write_run
+from hexavoid.sim.result import SimResult
+from hexavoid.sim.scenario import load_scenario
+
+__all__ = ["command", "ABLATIONS"]
+
+# One change each against the paper profile: which open point causes which difference.
+ABLATIONS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("sim1", "filter starts at the first measurement (OPEN-POINTS 18)",
+     ("estimator.init=first_measurement",)),
+    ("sim1", "avoidance held 1 s after the last threat (OPEN-POINTS 17)",
+     ("guidance.avoid_hold_s=1.0",)),
+    ("sim2", "speed limited to 3.5 m/s (OPEN-POINTS 13)", ("guidance.speed_limit_mps=3.5",)),
+    ("sim2", "speed limit 3.5 m/s, baseline", ("guidance.speed_limit_mps=3.5",
+                                               "guidance.algorithm=baseline")),
+    ("sim2", "eq 20 as printed, without dt^2/2 (OPEN-POINTS 11)",
+     ("guidance.exact_transition=false",)),
+)  # fmt: skip
+
+
+def _run(name: str, sets: tuple[str, ...], out: Path, plots: bool) -> SimResult:
+    result = simulate(load_scenario(name, list(sets)))
+    prepare_out_dir(out)
+    write_run(result, out)
+    if plots:
+        from hexavoid.plots.run import plot_run
+
+        plot_run(result, out / "figures")
+    click.echo(f"  {out.name}: min separation {result.summary['min_separation_m']} m, "
+               f"{result.summary['exit_status']}", err=True)  # fmt: skip
+    return result
+
+
+@click.command("paper")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(path_type=Path),
+    default=Path("paper-out"),
+    show_default=True,
+    help="Output folder for the runs, figures and report.md.",
+)
+@click.option(
+    "--n",
+    "n",
+    type=int,
+    default=500,
+    show_default=True,
+    help="Monte Carlo cases for Simulation III (0 skips it).",
+)
+@click.option("--workers", type=int, default=None, help="Campaign worker processes [all cores].")
+@click.option("--no-plots", is_flag=True, help="Skip the figures.")
+def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
+    """Reproduce the paper's simulations and write OUT/report.md."""
+    if n < 0:
+        raise click.BadParameter(f"must be >= 0, got {n}", param_hint="--n")
+    out = prepare_out_dir(out)
+    plots = not no_plots
+    click.echo("Simulation I and II", err=True)
+    sim1 = _run("sim1", (), out / "sim1", plots)
+    sim2 = {
+        alg: _run("sim2", (f"guidance.algorithm={alg}",), out / f"sim2-{alg}", plots)
+        for alg in ("proposed", "baseline", "none")
+    }
+    figures = [
+        ("Simulation I: trajectories (Figure 6)", "sim1/figures/trajectory_3d.png"),
+        ("Simulation I: UAV states (Figure 7)", "sim1/figures/uav_states.png"),
+        ("Simulation I: filter estimates (Figure 8)", "sim1/figures/estimates.png"),
+        ("Simulation II: proposed against baseline (Figure 9)", "sim2-compare.png"),
+        ("Simulation II: separation of the three algorithms", "sim2-separation.png"),
+        ("Simulation II, proposed: UAV states (Figure 10)", "sim2-proposed/figures/uav_states.png"),
+        ("Simulation II, proposed: filter estimates (Figure 11)",
+         "sim2-proposed/figures/estimates.png"),
+    ]  # fmt: skip
+    if plots:
+        from hexavoid.plots.compare import plot_compare_separation, plot_compare_trajectories
+
+        plot_compare_trajectories([sim2["proposed"], sim2["baseline"]], out / "sim2-compare.png")
+        plot_compare_separation(list(sim2.values()), out / "sim2-separation.png")
+    click.echo("Variants", err=True)
+    ablations = [
+        (scen, change, _run(scen, sets, out / "variants" / f"{scen}-{i}", False))
+        for i, (scen, change, sets) in enumerate(ABLATIONS)
+    ]
+    campaign = None
+    if n > 0:
+        click.echo(f"Simulation III: {n} cases", err=True)
+        from hexavoid.campaign.runner import run_campaign
+
+        campaign = run_campaign("sim3", n=n, seed=None, workers=workers, scheduler=None,
+                                out=out / "sim3", force=False, progress=True)  # fmt: skip
+        figures.append(("Simulation III: separation of every case (Figure 13)",
+                        "sim3/figures/separation_all.png"))  # fmt: skip
+    range_m = load_scenario("sim2").lidar.range_m
+    sections = [
+        sim1_section(sim1),
+        sim2_section(sim2["proposed"], sim2["baseline"], sim2["none"], range_m),
+        sim3_section(campaign, n),
+        ablation_section(ablations),
+    ]
+    (out / "report.md").write_text(report(sections, figures if plots else []), encoding="utf-8")
+    click.echo(f"wrote {out / 'report.md'}")

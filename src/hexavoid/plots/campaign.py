@@ -1,0 +1,91 @@
+"""Figures of a campaign, drawn from its folder: Figure 13's equivalent and the distribution
+of minimum separation, per algorithm (figures as in :mod:`hexavoid.plots.style`: no pyplot).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pyarrow.compute as pc
+from matplotlib.collections import LineCollection
+
+from hexavoid.campaign.store import CampaignStore
+from hexavoid.errors import UserError
+from hexavoid.plots.style import (
+    OBSTACLE_COLOR, RUN_COLORS, UAV_COLOR, draw_safety_margin, new_figure, save_figure,
+)  # fmt: skip
+
+__all__ = ["plot_campaign", "MAX_LINES"]
+
+MAX_LINES = 1000  # Figure 13 draws the cases with index below this (all of the paper's 500)
+
+
+def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
+    """Figure 13: separation from the obstacle's surface against time, every case, and d_sm."""
+    spec = store.spec
+    shown = min(n, MAX_LINES)
+    table = store.read(["separation_m", "collided"], shown)
+    algos = [a.value for a in spec.algorithms]
+    fig = new_figure(5.0 * len(algos), 4.0)
+    axes = fig.subplots(1, len(algos), sharex=True, sharey=True, squeeze=False)[0]
+    dt = spec.series_period_s
+    d_sm = spec.base.guidance.safety_margin_m
+    for ax, algo in zip(axes, algos, strict=True):
+        sub = table.filter(pc.equal(table.column("algorithm"), algo))
+        sub = sub.filter(pc.is_valid(sub.column("separation_m")))  # the runs that flew
+        series = [np.asarray(s, dtype=float) for s in sub.column("separation_m").to_pylist()]
+        hit = sub.column("collided").fill_null(False).to_numpy()
+        segs = [np.column_stack((np.arange(s.size) * dt, s)) for s in series]
+        colours = np.where(hit, OBSTACLE_COLOR, UAV_COLOR)
+        ax.add_collection(LineCollection(segs, colors=colours, linewidths=0.5, alpha=0.5))
+        draw_safety_margin(ax, d_sm)
+        ax.autoscale()
+        ax.set_ylim(0.0, spec.base.lidar.range_m)  # the part of each encounter in sensing range
+        ax.set_title(f"{algo}: {len(series)} cases" + (f" (index < {shown})" if n > shown else ""))
+        ax.set_xlabel("t [s]")
+        ax.legend(loc="upper right")
+    axes[0].set_ylabel("distance to obstacle surface [m] (red: contact)")
+    save_figure(fig, path)
+
+
+def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
+    """Empirical CDF of each run's minimum separation, one curve per algorithm."""
+    spec = store.spec
+    table = store.read(["min_separation_m"], n)
+    fig = new_figure(6.0, 4.0)
+    ax = fig.subplots()
+    for k, algo in enumerate(a.value for a in spec.algorithms):
+        sub = table.filter(pc.equal(table.column("algorithm"), algo))
+        sep = np.sort(sub.column("min_separation_m").drop_null().to_numpy())
+        if sep.size:  # widths and dashes keep identical curves apart
+            ax.step(sep, np.arange(1, sep.size + 1) / sep.size, where="post",
+                    color=RUN_COLORS[k % len(RUN_COLORS)], linewidth=3.0 - 0.8 * (k % 3),
+                    linestyle=("-", "--", ":")[k % 3], label=f"{algo} (n = {sep.size})")  # fmt: skip
+    d_sm = spec.base.guidance.safety_margin_m
+    ax.axvline(d_sm, color="k", linestyle="--", linewidth=1.0,
+               label=f"safety margin $d_{{sm}}$ = {d_sm:g} m")  # fmt: skip
+    ax.set_xlabel("minimum distance to obstacle surface [m]")
+    ax.set_ylabel("fraction of runs at or below")
+    ax.set_ylim(0.0, 1.0)
+    ax.legend(loc="lower right")
+    save_figure(fig, path)
+
+
+def plot_campaign(out: Path) -> list[Path]:
+    """Write ``out/figures/separation_all.png`` and ``min_separation.png`` for the
+    campaign in ``out`` (after :func:`hexavoid.campaign.runner.run_campaign`)."""
+    store = CampaignStore.existing(out)
+    try:
+        n = int(json.loads((out / "summary.json").read_text(encoding="utf-8"))["n_requested"])
+    except (OSError, ValueError, KeyError) as err:
+        raise UserError(f"{out}: no readable summary.json ({err})") from None
+    fig_dir = out / "figures"
+    paths = [fig_dir / "separation_all.png", fig_dir / "min_separation.png"]
+    try:
+        _separation_vs_time(store, n, paths[0])
+        _min_separation(store, n, paths[1])
+    except OSError as err:
+        raise UserError(f"{fig_dir}: cannot write ({err.strerror or err})") from None
+    return paths

@@ -1,0 +1,261 @@
+"""The figures of one run, the equivalents of the paper's Figures 6-8 (Sim I) and 9-11 (Sim II).
+
+``plot_run(result, out_dir)`` writes ``trajectory_3d.png`` (trajectories, Fig. 6/9),
+``uav_states.png`` (attitude, rates, separation, speed, body velocity, Fig. 7/10) and, when the
+run has an obstacle, ``estimates.png`` (the nine filter estimates against truth, Fig. 8/11).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+
+from hexavoid.plots.style import (
+    AVOID_COLOR,
+    OBSTACLE_COLOR,
+    UAV_COLOR,
+    apply_view,
+    clip_to_box,
+    draw_obstacle,
+    draw_path,
+    draw_points,
+    draw_safety_margin,
+    draw_separation,
+    has_obstacle,
+    index_at,
+    legend_outside,
+    map_of,
+    mark_events,
+    ned_to_map,
+    new_figure,
+    save_figure,
+    trajectory_axes,
+    view_box,
+)
+from hexavoid.sim.result import SimResult
+
+__all__ = ["plot_run"]
+
+# (panel name, column infix, column unit suffix, unit label, symbol, smallest y half-window)
+_KINEMATICS = (
+    ("position", "", "m", "m", "{a}", 5.0),
+    ("velocity", "v", "mps", "m/s", r"\dot{{{a}}}", 2.0),
+    ("acceleration", "a", "mps2", "m/s$^2$", r"\ddot{{{a}}}", 1.0),
+)
+
+
+def plot_run(result: SimResult, out_dir: Path) -> list[Path]:
+    """Write the run's figures under ``out_dir`` (created) and return their paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [
+        _trajectory(result, out_dir / "trajectory_3d.png"),
+        _states(result, out_dir / "uav_states.png"),
+    ]
+    if has_obstacle(result.trace):
+        paths.append(_estimates(result, out_dir / "estimates.png"))
+    return paths
+
+
+def _title(result: SimResult, what: str) -> str:
+    return f"{result.scenario_name} ({result.algorithm}): {what} - {result.exit_status.value}"
+
+
+def _trajectory(result: SimResult, path: Path) -> Path:
+    tr, s = result.trace, result.summary
+    t_s = tr["t_s"]
+    uav = map_of(tr)
+    goal = ned_to_map(result.goal_ned_m)
+    fig = new_figure(14.0, 6.5)
+    axes = trajectory_axes(fig)
+    scene = [uav, goal]
+    if has_obstacle(tr):
+        obs = map_of(tr, "obs_")
+        radius_m = float(result.obstacle_radius_m or 0.0)
+        i_min = index_at(t_s, s["min_separation_time_s"])
+        scene += [obs[i_min] - radius_m, obs[i_min] + radius_m]
+        box = view_box(scene)
+        draw_path(
+            axes,
+            clip_to_box(obs, box),
+            color=OBSTACLE_COLOR,
+            linestyle="--",
+            linewidth=1.2,
+            label="obstacle centre",
+        )
+        draw_obstacle(
+            axes,
+            obs[i_min],
+            radius_m,
+            OBSTACLE_COLOR,
+            f"obstacle at min. separation ({t_s[i_min]:.2f} s)",
+        )
+        draw_points(
+            axes,
+            uav[i_min],
+            marker="X",
+            color=UAV_COLOR,
+            label=f"UAV at min. separation ({s['min_separation_m']:.2f} m)",
+        )
+    else:
+        box = view_box(scene)
+    draw_path(axes, uav, color=UAV_COLOR, linewidth=1.8, label="UAV")
+    draw_points(axes, uav[0], marker="o", color="k", label="start")
+    draw_points(
+        axes, goal, marker="*", color="gold", markeredgecolor="k", markersize=14, label="goal"
+    )
+    if s["first_detection_time_s"] is not None:
+        t_det = s["first_detection_time_s"]
+        draw_points(
+            axes,
+            uav[index_at(t_s, t_det)],
+            marker="D",
+            color="k",
+            markersize=7,
+            label=f"first detection ({t_det:.2f} s)",
+        )
+    intervals = s["avoidance_intervals_s"]
+    if intervals:
+        starts = uav[[index_at(t_s, a) for a, _ in intervals]]
+        ends = uav[[index_at(t_s, b) for _, b in intervals]]
+        draw_points(
+            axes,
+            starts,
+            marker="^",
+            color=AVOID_COLOR,
+            markeredgecolor="k",
+            label="avoidance starts",
+        )
+        draw_points(
+            axes, ends, marker="v", color=AVOID_COLOR, markeredgecolor="k", label="avoidance ends"
+        )
+    apply_view(axes, box)
+    fig.suptitle(_title(result, "trajectories"))
+    return save_figure(fig, path)
+
+
+def _lines(ax: Axes, t_s: np.ndarray, series: dict[str, np.ndarray], unit: str) -> None:
+    for label, y in series.items():
+        ax.plot(t_s, y, label=label)
+    ax.set_ylabel(unit)
+    ax.grid(True, alpha=0.3)
+    legend_outside(ax)
+
+
+def _states(result: SimResult, path: Path) -> Path:
+    tr, s = result.trace, result.summary
+    t_s = tr["t_s"]
+    deg = np.degrees
+    fig = new_figure(10.0, 14.0)
+    ax_att, ax_rate, ax_sep, ax_speed, ax_vel = fig.subplots(5, 1, sharex=True)
+    _lines(
+        ax_att,
+        t_s,
+        {
+            r"$\phi$": deg(tr["phi_rad"]),
+            r"$\theta$": deg(tr["theta_rad"]),
+            r"$\psi$ (unwrapped)": deg(np.unwrap(tr["psi_rad"])),
+        },
+        "angle [deg]",
+    )
+    ax_att.set_title("(a) attitude")
+    _lines(
+        ax_rate,
+        t_s,
+        {
+            "$p$": deg(tr["p_body_radps"]),
+            "$q$": deg(tr["q_body_radps"]),
+            "$r$": deg(tr["r_body_radps"]),
+        },
+        "body rate [deg/s]",
+    )
+    ax_rate.set_title("(b) body rates")
+    if has_obstacle(tr):
+        draw_separation(ax_sep, result, UAV_COLOR, "separation from obstacle surface")
+        draw_safety_margin(ax_sep, result.safety_margin_m)
+    else:
+        ax_sep.text(
+            0.5,
+            0.5,
+            "no obstacle in this scenario",
+            ha="center",
+            va="center",
+            transform=ax_sep.transAxes,
+        )
+    ax_sep.set_title("(c) minimum distance between UAV and obstacle surface")
+    _lines(ax_speed, t_s, {"$|v|$": tr["speed_mps"]}, "speed [m/s]")
+    ax_speed.set_title("(d) absolute speed")
+    _lines(
+        ax_vel,
+        t_s,
+        {"$u$": tr["u_body_mps"], "$v$": tr["v_body_mps"], "$w$": tr["w_body_mps"]},
+        "body velocity [m/s]",
+    )
+    ax_vel.set_title("(e) velocity, body frame")
+    for ax in (ax_att, ax_rate, ax_sep, ax_speed, ax_vel):
+        mark_events(ax, s, label=ax is ax_sep)
+    ax_sep.set_ylabel("separation [m]")
+    ax_sep.set_xlabel("")
+    legend_outside(ax_sep)
+    ax_vel.set_xlabel("time [s]")
+    fig.suptitle(_title(result, "UAV states"))
+    return save_figure(fig, path)
+
+
+def _estimates(result: SimResult, path: Path) -> Path:
+    tr, s = result.trace, result.summary
+    t_s = tr["t_s"]
+    fig = new_figure(15.0, 10.0)
+    grid = fig.subplots(3, 3, sharex=True)
+    letters = iter("abcdefghi")
+    for row, axis in zip(grid, "xyz", strict=True):
+        for ax, (name, infix, suffix, unit, sym, half_min) in zip(row, _KINEMATICS, strict=True):
+            col = f"{infix}{axis}_ned_{suffix}"
+            truth, est = tr[f"obs_{col}"], tr[f"est_{col}"]
+            ax.plot(t_s, truth, color="k", linewidth=1.5, label="truth")
+            ax.plot(t_s, est, color=UAV_COLOR, linestyle="--", label="estimate")
+            reference = [truth]
+            if not infix:
+                meas = tr[f"meas_{axis}_ned_m"]
+                ax.plot(
+                    t_s,
+                    meas,
+                    color=OBSTACLE_COLOR,
+                    linestyle="none",
+                    marker=".",
+                    markersize=2,
+                    label="measured centre",
+                )
+                reference.append(meas)
+            _limit_to_reference(ax, np.concatenate(reference), est, half_min)
+            mark_events(ax, s, label=ax is grid[0, 0])
+            symbol = f"${sym.format(a=axis)}$"
+            ax.set_title(f"({next(letters)}) {name} {symbol}")
+            ax.set_ylabel(f"{symbol} [{unit}]")
+            ax.grid(True, alpha=0.3)
+    for ax in grid[-1]:
+        ax.set_xlabel("time [s]")
+    fig.legend(*grid[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=5)
+    fig.suptitle(_title(result, "obstacle state estimates (NED)"))
+    return save_figure(fig, path)
+
+
+def _limit_to_reference(ax: Axes, reference: np.ndarray, est: np.ndarray, half_min: float) -> None:
+    """Keep truth readable when the estimate runs away: clip the y range and say so."""
+    lo, hi = float(np.nanmin(reference)), float(np.nanmax(reference))
+    pad = max(hi - lo, half_min)
+    window = (lo - pad, hi + pad)
+    e = est[np.isfinite(est)]
+    if e.size and (e.min() < window[0] or e.max() > window[1]):
+        ax.set_ylim(*window)
+        ax.text(
+            0.02,
+            0.04,
+            f"estimate off scale: {e.min():.3g} to {e.max():.3g}",
+            transform=ax.transAxes,
+            fontsize="small",
+            color=UAV_COLOR,
+            bbox={"facecolor": "white", "edgecolor": UAV_COLOR, "alpha": 0.9},
+        )

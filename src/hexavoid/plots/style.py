@@ -1,0 +1,223 @@
+"""Shared figure plumbing of :mod:`hexavoid.plots`: figures, the map frame, common artists.
+
+Figures are built as :class:`matplotlib.figure.Figure` objects (no pyplot, no global state,
+rendered by Agg when saved), so plotting never needs a display.
+
+Trajectories are drawn in a *map frame* (East, North, Up) = (y_ned, x_ned, -z_ned): right-handed,
+altitude up, and a map when seen from above. Axis labels name the NED quantity each axis shows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from matplotlib.ticker import MaxNLocator
+from mpl_toolkits.mplot3d import Axes3D
+
+from hexavoid.sim.result import SimResult
+
+__all__ = [
+    "DPI", "UAV_COLOR", "OBSTACLE_COLOR", "AVOID_COLOR", "RUN_COLORS", "TrajectoryAxes",
+    "new_figure", "save_figure", "has_obstacle", "ned_to_map", "map_of",
+    "index_at", "trajectory_axes", "draw_path", "draw_points", "draw_obstacle", "view_box",
+    "apply_view", "clip_to_box", "legend_outside", "mark_events", "draw_separation",
+    "draw_safety_margin",
+]  # fmt: skip
+
+DPI = 150
+UAV_COLOR = "tab:blue"
+OBSTACLE_COLOR = "tab:red"
+AVOID_COLOR = "tab:orange"
+RUN_COLORS = ("tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan")
+
+_PAD_M = 1.5  # margin around the drawn scene
+# each extent of the scene box is at least this fraction of its largest horizontal extent,
+# so that a straight flight does not squeeze the views into a sliver (East, North, Up)
+_MIN_EXTENT_FRACTION = np.array([0.6, 0.6, 0.25])
+
+TrajectoryAxes = tuple[Axes3D, Axes]  # (3-D view, top-down map)
+
+
+def new_figure(width_in: float, height_in: float) -> Figure:
+    return Figure(figsize=(width_in, height_in), layout="constrained")
+
+
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Write ``fig`` as a PNG at :data:`DPI`; returns ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI, format="png")
+    return path
+
+
+def has_obstacle(trace: dict[str, np.ndarray]) -> bool:
+    return bool(np.isfinite(trace["obs_x_ned_m"]).any())
+
+
+def ned_to_map(r_ned: np.ndarray | Sequence[float]) -> np.ndarray:
+    """(..., 3) NED positions [m] as (East, North, Up) [m]."""
+    return np.asarray(r_ned, dtype=float)[..., [1, 0, 2]] * np.array([1.0, 1.0, -1.0])
+
+
+def map_of(trace: dict[str, np.ndarray], prefix: str = "") -> np.ndarray:
+    """(n, 3) East, North, Up [m] of the UAV (``prefix=""``) or obstacle (``"obs_"``)."""
+    return ned_to_map(np.column_stack([trace[f"{prefix}{a}_ned_m"] for a in "xyz"]))
+
+
+def index_at(t_s: np.ndarray, time_s: float) -> int:
+    """Index of the first sample at or after ``time_s``, clipped to the trace."""
+    return int(np.clip(np.searchsorted(t_s, time_s - 1e-9), 0, t_s.size - 1))
+
+
+def trajectory_axes(fig: Figure) -> TrajectoryAxes:
+    """A 3-D view (azimuth -60 deg, elevation 30 deg as the paper's Figure 9) and a map."""
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.5, 1.0))
+    ax3: Axes3D = fig.add_subplot(grid[0], projection="3d")
+    ax2 = fig.add_subplot(grid[1])
+    ax3.view_init(elev=30.0, azim=-60.0)
+    ax3.set_xlabel("East $y_{ned}$ [m]")
+    ax3.set_ylabel("North $x_{ned}$ [m]")
+    ax3.set_zlabel("Altitude $-z_{ned}$ [m]")
+    ax3.set_title("3-D view")
+    ax2.set_xlabel("East $y_{ned}$ [m]")
+    ax2.set_ylabel("North $x_{ned}$ [m]")
+    ax2.set_title("Top-down view")
+    ax2.grid(True, alpha=0.3)
+    return ax3, ax2
+
+
+def draw_path(axes: TrajectoryAxes, xyz_map: np.ndarray, **style: Any) -> None:
+    """A line in both views; ``label`` goes on the map only (whose legend is shown)."""
+    label = style.pop("label", None)
+    axes[0].plot(xyz_map[:, 0], xyz_map[:, 1], xyz_map[:, 2], **style)
+    axes[1].plot(xyz_map[:, 0], xyz_map[:, 1], label=label, **style)
+
+
+def draw_points(axes: TrajectoryAxes, xyz_map: np.ndarray, **style: Any) -> None:
+    """Markers at the (n, 3) map points in both views."""
+    pts = np.atleast_2d(xyz_map)
+    draw_path(axes, pts, **{"linestyle": "none", "markersize": 9, **style})
+
+
+def draw_obstacle(
+    axes: TrajectoryAxes, centre_map: np.ndarray, radius_m: float, color: str, label: str
+) -> None:
+    """A translucent sphere in the 3-D view and its outline circle on the map."""
+    lon, lat = np.meshgrid(np.linspace(0.0, 2.0 * np.pi, 25), np.linspace(0.0, np.pi, 13))
+    axes[0].plot_surface(
+        centre_map[0] + radius_m * np.cos(lon) * np.sin(lat),
+        centre_map[1] + radius_m * np.sin(lon) * np.sin(lat),
+        centre_map[2] + radius_m * np.cos(lat),
+        color=color,
+        alpha=0.18,
+        edgecolor=color,
+        linewidth=0.3,
+    )
+    circle = Circle(
+        (centre_map[0], centre_map[1]),
+        radius_m,
+        facecolor=color,
+        alpha=0.15,
+        edgecolor=color,
+        linewidth=1.2,
+        label=label,
+    )
+    axes[1].add_patch(circle)
+
+
+def view_box(points_map: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners [m] of the scene holding every (n, 3) point set, padded."""
+    allpts = np.vstack([np.atleast_2d(p) for p in points_map])
+    lo = np.nanmin(allpts, axis=0) - _PAD_M
+    hi = np.nanmax(allpts, axis=0) + _PAD_M
+    min_extent = _MIN_EXTENT_FRACTION * float(np.max(hi[:2] - lo[:2]))
+    grow = np.maximum(0.0, min_extent - (hi - lo)) / 2.0
+    return lo - grow, hi + grow
+
+
+def apply_view(axes: TrajectoryAxes, box: tuple[np.ndarray, np.ndarray]) -> None:
+    """Both views to ``box``, at equal scale on every axis; legend on the map."""
+    lo, hi = box
+    ax3, ax2 = axes
+    ax3.set_xlim(lo[0], hi[0])
+    ax3.set_ylim(lo[1], hi[1])
+    ax3.set_zlim(lo[2], hi[2])
+    ax3.set_box_aspect(tuple(hi - lo))
+    ax2.set_xlim(lo[0], hi[0])
+    ax2.set_ylim(lo[1], hi[1])
+    ax2.set_aspect("equal")
+    for ax in (ax3.xaxis, ax3.yaxis, ax3.zaxis, ax2.xaxis, ax2.yaxis):
+        ax.set_major_locator(MaxNLocator(nbins=6))
+    legend_outside(ax2)
+
+
+def legend_outside(ax: Axes) -> None:
+    """A legend right of the axes, where it cannot hide data; none if nothing has a label."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0)
+
+
+def clip_to_box(xyz_map: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """A copy with the points outside ``box`` set to NaN (3-D axes do not clip lines)."""
+    lo, hi = box
+    out = xyz_map.copy()
+    out[~np.all((xyz_map >= lo) & (xyz_map <= hi), axis=1)] = np.nan
+    return out
+
+
+def mark_events(ax: Axes, summary: dict[str, Any], label: bool) -> None:
+    """Shade the avoidance intervals and mark the first detection on a time axis [s]."""
+    for n, (start_s, end_s) in enumerate(summary["avoidance_intervals_s"]):
+        ax.axvspan(
+            start_s,
+            end_s,
+            color=AVOID_COLOR,
+            alpha=0.15,
+            linewidth=0,
+            label="avoidance mode" if label and n == 0 else None,
+        )
+    t_det = summary["first_detection_time_s"]
+    if t_det is not None:
+        ax.axvline(
+            t_det,
+            color="k",
+            linestyle=":",
+            linewidth=1.0,
+            label=f"first detection ({t_det:.2f} s)" if label else None,
+        )
+
+
+def draw_separation(ax: Axes, result: SimResult, color: str, label: str) -> None:
+    """Separation from the obstacle surface [m] against time [s], its minimum marked."""
+    tr, s = result.trace, result.summary
+    ax.plot(tr["t_s"], tr["separation_m"], color=color, label=label)
+    if s["min_separation_time_s"] is not None:
+        ax.plot(
+            s["min_separation_time_s"],
+            s["min_separation_m"],
+            marker="X",
+            color=color,
+            markersize=9,
+            linestyle="none",
+            label=f"min {s['min_separation_m']:.2f} m at {s['min_separation_time_s']:.2f} s",
+        )
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("separation [m]")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(True, alpha=0.3)
+
+
+def draw_safety_margin(ax: Axes, safety_margin_m: float) -> None:
+    ax.axhline(
+        safety_margin_m,
+        color="k",
+        linestyle="--",
+        linewidth=1.0,
+        label=f"safety margin $d_{{sm}}$ = {safety_margin_m:g} m",
+    )

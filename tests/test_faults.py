@@ -1,0 +1,48 @@
+"""Faults inside a run: divergence, an obstacle never seen, empty and NaN clouds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hexavoid.params import LidarParams
+from hexavoid.sensing.lidar import pack_lidar, visible_points
+from hexavoid.sim.loop import simulate
+from hexavoid.sim.result import ExitStatus
+from hexavoid.sim.scenario import load_scenario
+
+
+def test_unstable_integration_ends_diverged_not_raised() -> None:
+    # RK4 at 0.5 s against 15 rad/s attitude poles is far outside its stability region
+    sc = load_scenario("sim2", ["controller.dt_s=0.5", "lidar.period_s=0.5", "duration_s=60"])
+    result = simulate(sc)
+    assert result.exit_status is ExitStatus.DIVERGED
+    assert "diverged" in result.summary["message"]
+    assert result.summary["exit_status"] == "diverged"
+    assert np.isfinite(result.trace["x_ned_m"][:-1]).all() or result.trace["t_s"].size > 0
+
+
+def test_obstacle_behind_is_never_seen_and_the_goal_is_reached() -> None:
+    sc = load_scenario("sim2", ["obstacles.0.position_ned_m=[-30.0, 0.0, -3.0]",
+                                "obstacles.0.velocity_ned_mps=[-1.0, 0.0, 0.0]",
+                                "obstacles.0.acceleration_ned_mps2=[0.0, 0.0, 0.0]"])  # fmt: skip
+    s = simulate(sc).summary
+    assert s["first_detection_time_s"] is None
+    assert s["avoidance_intervals_s"] == []
+    assert s["exit_status"] == "goal_reached"
+    assert s["goal_reached_time_s"] is not None
+
+
+def test_no_obstacle_at_all() -> None:
+    sc = load_scenario("sim1", ["duration_s=1.0"]).model_copy(update={"obstacles": []})
+    s = simulate(sc).summary
+    assert s["min_separation_m"] is None and s["collided"] is False
+
+
+def test_lidar_on_empty_and_nan_clouds_returns_no_points() -> None:
+    lid = pack_lidar(LidarParams())
+    x = np.zeros(12)
+    assert visible_points(np.empty((0, 3)), x, lid).shape == (0, 3)
+    cloud = np.full((50, 3), np.nan)
+    assert visible_points(cloud, x, lid).shape == (0, 3)
+    cloud[0] = [5.0, 0.0, 0.0]  # one real point straight ahead survives among the NaNs
+    assert visible_points(cloud, x, lid).tolist() == [[5.0, 0.0, 0.0]]

@@ -1,0 +1,98 @@
+"""The run and comparison figures: real simulations drawn to real PNG files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from hexavoid.plots.compare import plot_compare_separation, plot_compare_trajectories
+from hexavoid.plots.run import plot_run
+from hexavoid.sim.loop import simulate
+from hexavoid.sim.result import SimResult
+from hexavoid.sim.scenario import load_scenario
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, SimResult]:
+    return {
+        "sim1": simulate(load_scenario("sim1")),
+        "sim2": simulate(load_scenario("sim2")),
+        "sim2_baseline": simulate(load_scenario("sim2", ["guidance.algorithm=baseline"])),
+    }
+
+
+def assert_png(path: Path) -> None:
+    """A real PNG of a readable size that is not a blank canvas."""
+    assert path.read_bytes()[:8] == PNG_SIGNATURE
+    pixels = mpimg.imread(path)
+    height, width = pixels.shape[:2]
+    assert width >= 1000 and height >= 700, (width, height)
+    rgba = (pixels * 255).astype(np.uint8).reshape(-1, pixels.shape[-1])
+    packed = rgba[:, :3].astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], dtype=np.uint32)
+    assert np.unique(packed).size > 50  # drawn content, not a blank canvas
+
+
+@pytest.mark.parametrize("name", ["sim1", "sim2_baseline"])
+def test_plot_run_writes_the_three_figures(
+    runs: dict[str, SimResult], tmp_path: Path, name: str
+) -> None:
+    out = tmp_path / "nested" / "figures"  # created with its parents
+    paths = plot_run(runs[name], out)
+    assert paths == [out / "trajectory_3d.png", out / "uav_states.png", out / "estimates.png"]
+    assert sorted(out.iterdir()) == sorted(paths)
+    for path in paths:
+        assert_png(path)
+
+
+def test_plot_run_without_obstacle_skips_estimates(tmp_path: Path) -> None:
+    toml = tmp_path / "empty.toml"
+    toml.write_text('name = "empty"\nduration_s = 2.0\n', encoding="utf-8")
+    result = simulate(load_scenario(toml))
+    assert np.isnan(result.trace["obs_x_ned_m"]).all()
+    out = tmp_path / "figures"
+    paths = plot_run(result, out)
+    assert paths == [out / "trajectory_3d.png", out / "uav_states.png"]
+    assert not (out / "estimates.png").exists()
+    for path in paths:
+        assert_png(path)
+
+
+@pytest.mark.parametrize("name", ["sim1", "sim2"])
+def test_result_carries_the_obstacle_radius(runs: dict[str, SimResult], name: str) -> None:
+    """The sphere drawn in the figures is the obstacle's true size; the trace agrees."""
+    radius_m = load_scenario(name).obstacles[0].radius_m
+    result = runs[name]
+    assert result.obstacle_radius_m == radius_m
+    tr = result.trace
+    dist_m = np.hypot(
+        np.hypot(tr["x_ned_m"] - tr["obs_x_ned_m"], tr["y_ned_m"] - tr["obs_y_ned_m"]),
+        tr["z_ned_m"] - tr["obs_z_ned_m"],
+    )
+    outside = tr["separation_m"] > 0
+    assert np.allclose(dist_m[outside] - tr["separation_m"][outside], radius_m, atol=1e-9)
+
+
+def test_compare_figures(runs: dict[str, SimResult], tmp_path: Path) -> None:
+    pair = [runs["sim2"], runs["sim2_baseline"]]
+    traj = tmp_path / "cmp" / "trajectories.png"
+    sep = tmp_path / "cmp" / "separation.png"
+    assert plot_compare_trajectories(pair, traj) == traj
+    assert plot_compare_separation(pair, sep) == sep
+    assert_png(traj)
+    assert_png(sep)
+
+
+def test_compare_refuses_mixed_scenarios_and_empty_lists(
+    runs: dict[str, SimResult], tmp_path: Path
+) -> None:
+    path = tmp_path / "x.png"
+    with pytest.raises(ValueError, match="sim1.*sim2"):
+        plot_compare_trajectories([runs["sim1"], runs["sim2"]], path)
+    with pytest.raises(ValueError, match="empty"):
+        plot_compare_separation([], path)
+    assert not path.exists()
