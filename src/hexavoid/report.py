@@ -12,9 +12,16 @@ from typing import Any
 
 import numpy as np
 
+from hexavoid.estimation.kalman import (
+    measurement_matrix,
+    steady_state_error_poles,
+    transition_matrix,
+)
 from hexavoid.sim.result import SimResult
+from hexavoid.sim.scenario import Scenario
 
 __all__ = [
+    "filter_section",
     "TraceFacts",
     "facts",
     "sim1_section",
@@ -338,6 +345,31 @@ def ablation_section(rows: list[tuple[str, str, SimResult]]) -> str:
             f"{len(s['avoidance_intervals_s'])} | {_fmt(s['max_speed_mps'], '', 2)} |"
         )
     return "\n".join(out) + "\n"
+
+
+def filter_section(sc: Scenario) -> str:
+    """What Table 1's Q and R make of the filter, from its steady-state error poles."""
+    ep, dt = sc.estimator, sc.lidar.period_s
+    F = transition_matrix(dt, sc.guidance.exact_transition)
+    poles = steady_state_error_poles(F, measurement_matrix(), np.diag(ep.q_diag),
+                                     np.diag(ep.r_diag_m2))  # fmt: skip
+    worst = poles[np.argmax(np.abs(poles))]
+    frames_100 = math.log(100.0) / -math.log(abs(worst)) if 0 < abs(worst) < 1 else math.inf
+    return (
+        "## The filter of Table 1\n\n"
+        f"With Table 1's Q and R the converged filter's error dynamics `(I - K H) F` have the "
+        f"poles {', '.join(f'{p:.3f}' for p in np.unique(poles.real.round(3)))} (the same on "
+        f"each axis, computed "
+        f"from the discrete Riccati equation). The pole at {worst.real:.3f} makes an estimation "
+        f"error flip sign every frame and shrink by only {100 * (1 - abs(worst)):.0f} % a frame: "
+        f"an error takes {frames_100:.0f} frames ({frames_100 * dt:.1f} s) to fall a hundredfold. "
+        f"With x0 = 0 the first measurement is an error of the obstacle's whole distance, "
+        f"which the filter turns into velocity and acceleration errors far larger than the "
+        f"obstacle's motion (the tables above give them at B); the "
+        f"{ep.delay_steps}-frame delay before guidance uses the filter is far shorter than "
+        f"their decay, so guidance reads an estimate that still swings from frame to frame, "
+        f"and its decision (threat / no threat) swings with it.\n"
+    )
 
 
 def report(sections: list[str], figures: list[tuple[str, str]]) -> str:

@@ -6,7 +6,14 @@ from pathlib import Path
 
 import click
 
-from hexavoid.report import ablation_section, report, sim1_section, sim2_section, sim3_section
+from hexavoid.report import (
+    ablation_section,
+    filter_section,
+    report,
+    sim1_section,
+    sim2_section,
+    sim3_section,
+)
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.output import prepare_out_dir, write_run
 from hexavoid.sim.result import SimResult
@@ -105,6 +112,7 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
     sections = [
         sim1_section(sim1),
         sim2_section(sim2["proposed"], sim2["baseline"], sim2["none"], range_m),
+        filter_section(load_scenario("sim1")),
         sim3_section(campaign, n),
         ablation_section(ablations),
     ]

@@ -8,6 +8,7 @@ Joseph form, which keeps ``P`` symmetric positive semi-definite.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from hexavoid.jit import njit
 
@@ -17,9 +18,7 @@ __all__ = [
     "kf_predict",
     "kf_update",
     "virtual_measurement",
-    "position",
-    "velocity",
-    "acceleration",
+    "steady_state_error_poles",
 ]
 
 
@@ -71,13 +70,15 @@ def virtual_measurement(x_prev: np.ndarray, dt_s: float) -> np.ndarray:
     return y
 
 
-def position(x: np.ndarray) -> np.ndarray:
-    return x[0::3]
+def steady_state_error_poles(
+    F: np.ndarray, H: np.ndarray, Q: np.ndarray, R: np.ndarray
+) -> np.ndarray:
+    """Eigenvalues of the steady-state error dynamics ``(I - K H) F`` of the filter.
 
-
-def velocity(x: np.ndarray) -> np.ndarray:
-    return x[1::3]
-
-
-def acceleration(x: np.ndarray) -> np.ndarray:
-    return x[2::3]
+    The estimation error of a converged filter evolves as ``e_k+1 = (I - K H) F e_k``; a pole
+    near -1 means an error that flips sign every frame and dies slowly.
+    """
+    P = scipy.linalg.solve_discrete_are(F.T, H.T, Q, R)  # prior covariance
+    K = P @ H.T @ np.linalg.inv(H @ P @ H.T + R)
+    poles: np.ndarray = np.linalg.eigvals((np.eye(F.shape[0]) - K @ H) @ F)
+    return poles
