@@ -14,8 +14,13 @@ from matplotlib.collections import LineCollection
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.errors import UserError
 from hexavoid.plots.style import (
-    OBSTACLE_COLOR, RUN_COLORS, UAV_COLOR, draw_safety_margin, new_figure, save_figure,
-)  # fmt: skip
+    OBSTACLE_COLOR,
+    RUN_COLORS,
+    UAV_COLOR,
+    draw_safety_margin,
+    new_figure,
+    save_figure,
+)
 
 __all__ = ["plot_campaign", "MAX_LINES"]
 
@@ -60,9 +65,10 @@ def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sep = np.sort(sub.column("min_separation_m").drop_null().to_numpy())
         if sep.size:  # widths and dashes keep identical curves apart
+            style = {"color": RUN_COLORS[k % len(RUN_COLORS)], "linewidth": 3.0 - 0.8 * (k % 3),
+                     "linestyle": ("-", "--", ":")[k % 3]}  # fmt: skip
             ax.step(sep, np.arange(1, sep.size + 1) / sep.size, where="post",
-                    color=RUN_COLORS[k % len(RUN_COLORS)], linewidth=3.0 - 0.8 * (k % 3),
-                    linestyle=("-", "--", ":")[k % 3], label=f"{algo} (n = {sep.size})")  # fmt: skip
+                    label=f"{algo} (n = {sep.size})", **style)  # fmt: skip
     d_sm = spec.base.guidance.safety_margin_m
     ax.axvline(d_sm, color="k", linestyle="--", linewidth=1.0,
                label=f"safety margin $d_{{sm}}$ = {d_sm:g} m")  # fmt: skip

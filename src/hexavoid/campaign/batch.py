@@ -1,0 +1,80 @@
+"""One unit of campaign work: a batch of scenario indices -> their rows, as a pyarrow table.
+
+This is the function that executors run (local processes or Dask workers): it depends only
+on its arguments, so a scenario's row is the same wherever and with whatever it is batched.
+A scenario that raises is recorded with its error; the rest of the batch goes on.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from hexavoid.campaign.montecarlo import Encounter, draw_encounter, encounter_scenario, scenario_rng
+from hexavoid.campaign.spec import CampaignSpec
+from hexavoid.campaign.store import SCHEMA
+from hexavoid.sim.loop import simulate
+
+__all__ = ["run_batch", "scenario_rows"]
+
+# Fields of a run's summary copied into its row unchanged.
+_OUTCOME = (
+    "min_separation_m", "min_separation_time_s", "collided", "margin_violated", "exit_status",
+    "first_detection_time_s", "goal_reached_time_s", "max_speed_mps", "duration_s",
+)  # fmt: skip
+
+
+def _describe(err: BaseException) -> str:
+    return f"{type(err).__name__}: {err}"
+
+
+def _draw_fields(enc: Encounter) -> dict[str, Any]:
+    rx, ry, rz = enc.r0_ned
+    vx, vy, vz = enc.v0_ned
+    ax, ay, az = enc.a_ned
+    return {
+        "excluded": enc.excluded, "rejected_draws": enc.rejected_draws, "l_p_m": enc.l_p_m,
+        "t_go_s": enc.t_go_s, "v_o_mps": enc.v_o_mps, "a_o_mps2": enc.a_o_mps2,
+        "theta_p_rad": enc.theta_p_rad, "varphi_p_rad": enc.varphi_p_rad,
+        "radius_m": enc.radius_m, "obs_x0_ned_m": rx, "obs_y0_ned_m": ry, "obs_z0_ned_m": rz,
+        "obs_vx0_ned_mps": vx, "obs_vy0_ned_mps": vy, "obs_vz0_ned_mps": vz,
+        "obs_ax_ned_mps2": ax, "obs_ay_ned_mps2": ay, "obs_az_ned_mps2": az,
+    }  # fmt: skip
+
+
+def scenario_rows(spec: CampaignSpec, seed: int, index: int) -> list[dict[str, Any]]:
+    """The rows of scenario ``index``, one per algorithm, all on the same drawn encounter."""
+    try:
+        enc = draw_encounter(scenario_rng(seed, index), spec)
+    except ValueError as err:
+        return [
+            {"index": index, "algorithm": a.value, "excluded": False, "error": _describe(err)}
+            for a in spec.algorithms
+        ]
+    rows = []
+    for algo in spec.algorithms:
+        row: dict[str, Any] = {"index": index, "algorithm": algo.value, **_draw_fields(enc)}
+        rows.append(row)
+        if enc.excluded:
+            continue
+        wall0 = time.perf_counter()
+        try:
+            result = simulate(encounter_scenario(spec, index, enc, algo))
+        except Exception as err:  # recorded with its error; the campaign goes on
+            row["error"] = _describe(err)
+        else:
+            row.update({k: result.summary[k] for k in _OUTCOME})
+            sep = result.trace["separation_m"][:: spec.series_stride]
+            row["separation_m"] = sep.astype(np.float32)
+        row["wall_time_s"] = time.perf_counter() - wall0
+    return rows
+
+
+def run_batch(spec: CampaignSpec, seed: int, indices: Sequence[int]) -> pa.Table:
+    """The rows of every scenario in ``indices``, in :data:`~hexavoid.campaign.store.SCHEMA`."""
+    rows = [row for index in indices for row in scenario_rows(spec, seed, int(index))]
+    return pa.Table.from_pylist(rows, schema=SCHEMA)

@@ -1,0 +1,126 @@
+"""Campaign spec files: TOML -> a validated, frozen :class:`CampaignSpec`.
+
+A campaign is a base scenario (the ``[base]`` table, with the same keys as a scenario file but
+no ``[[obstacles]]``: the obstacle is drawn), the distributions of eqs 26-29 (``[draw]``), the
+algorithms to compare on the same encounters, the default size and seed. Like scenario files,
+specs are data: unknown keys, wrong types, NaN and infinities are refused with a one-line
+:class:`ScenarioError` naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, Strict, ValidationError, model_validator
+
+from hexavoid.guidance.options import Algorithm
+from hexavoid.sim.scenario import Scenario, ScenarioError, apply_overrides, parse_toml
+from hexavoid.validation import Model, NonNegFloat, PositiveFloat, format_validation_error
+
+__all__ = ["Uniform", "DrawSpec", "CampaignSpec", "load_campaign_spec", "CAMPAIGN_BUILTINS"]
+
+CAMPAIGN_BUILTINS = ("sim3",)
+
+
+class Uniform(Model):
+    """A continuous uniform distribution on ``[low, high]``."""
+
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Uniform:
+        if self.high < self.low:
+            raise ValueError(f"high ({self.high}) must be >= low ({self.low})")
+        return self
+
+
+class DrawSpec(Model):
+    """The ``[draw]`` table: the generator of Section 6.3 (eqs 26-29) and its exclusions."""
+
+    impact_distance_m: Uniform = Uniform(low=0.0, high=25.0)  # l_p, along start -> goal
+    avg_speed_mps: PositiveFloat = 3.5  # v_avg of eq 26
+    min_time_to_go_s: NonNegFloat = 2.0  # draws with t_go <= this are excluded
+    speed_mps: Uniform = Uniform(low=2.0, high=6.0)  # v_o
+    accel_mps2: Uniform = Uniform(low=0.0, high=2.0)  # a_o
+    theta_deg: Uniform = Uniform(low=0.0, high=180.0)  # theta_p of eq 28
+    varphi_deg: Uniform = Uniform(low=0.0, high=360.0)  # varphi_p of eq 28
+    radius_m: Uniform = Uniform(low=1.0, high=3.0)
+    # OPEN-POINTS 22, "approaching from the direction outside the FoV":
+    #   "approach": the obstacle's start, seen from the impact point by a UAV with its initial
+    #     attitude, lies outside the LiDAR pyramid (H x V, unbounded range);
+    #   "start_bearing": the same test seen from the UAV's start instead of the impact point;
+    #   "none": no FoV exclusion.
+    fov_exclusion: Literal["approach", "start_bearing", "none"] = "approach"
+    # OPEN-POINTS 22, "500 scenarios": "kept" = N scenarios survive the exclusions (rejected
+    # draws are redrawn and counted); "drawn" = N draws, the excluded ones are not simulated.
+    count: Literal["kept", "drawn"] = "kept"
+
+    @model_validator(mode="after")
+    def _positive(self) -> DrawSpec:
+        for name in ("impact_distance_m", "speed_mps", "accel_mps2"):
+            if getattr(self, name).low < 0.0:
+                raise ValueError(f"{name}.low must be >= 0, got {getattr(self, name).low}")
+        if self.radius_m.low <= 0.0:
+            raise ValueError(f"radius_m.low must be > 0, got {self.radius_m.low}")
+        return self
+
+
+class CampaignSpec(Model):
+    """A whole campaign file. ``algorithms[0]`` is the primary one of the summary."""
+
+    name: str = "campaign"
+    n_scenarios: int = Field(default=500, ge=1)  # default of --n
+    seed: int = Field(default=0, ge=0)  # default of --seed
+    algorithms: list[Annotated[Algorithm, Strict(False)]] = Field(
+        default=[Algorithm.PROPOSED], min_length=1
+    )
+    series_period_s: PositiveFloat = 0.1  # period of the stored separation-vs-time series
+    base: Scenario
+    draw: DrawSpec = DrawSpec()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _algorithm_at_top(cls, data: Any) -> Any:
+        base = data.get("base") if isinstance(data, dict) else None
+        guidance = base.get("guidance") if isinstance(base, dict) else None
+        if isinstance(guidance, dict) and "algorithm" in guidance:
+            raise ValueError(
+                "base.guidance.algorithm: not allowed in a campaign; list them at the top level "
+                "(algorithms = [...])"
+            )
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self) -> CampaignSpec:
+        if len(set(self.algorithms)) != len(self.algorithms):
+            raise ValueError(f"algorithms: listed twice in {[a.value for a in self.algorithms]}")
+        if self.base.obstacles:
+            raise ValueError("base.obstacles: not allowed in a campaign; the obstacle is drawn")
+        start, goal = self.base.uav.position_ned_m, self.base.uav.goal_ned_m
+        if math.dist(start, goal) == 0.0:
+            raise ValueError(f"base.uav.goal_ned_m: must differ from the start {start}")
+        ratio = self.series_period_s / self.base.controller.dt_s
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"series_period_s ({self.series_period_s}) must be a whole multiple of "
+                f"base.controller.dt_s ({self.base.controller.dt_s})"
+            )
+        return self
+
+    @property
+    def series_stride(self) -> int:
+        """Number of 100 Hz trace steps between two stored separation samples."""
+        return round(self.series_period_s / self.base.controller.dt_s)
+
+
+def load_campaign_spec(source: str | Path, sets: list[str] | None = None) -> CampaignSpec:
+    """A validated campaign spec from a TOML file or built-in name (``sim3``), with ``--set``."""
+    raw, label = parse_toml(source, CAMPAIGN_BUILTINS)
+    raw = apply_overrides(raw, CampaignSpec, sets or [])
+    try:
+        return CampaignSpec.model_validate(raw)
+    except ValidationError as err:
+        raise ScenarioError(format_validation_error(err, prefix=f"{label}: ")) from None

@@ -1,0 +1,76 @@
+"""``hexavoid campaign SPEC``: a Monte Carlo campaign, resumable, local or on a Dask cluster."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from hexavoid.campaign.runner import run_campaign
+from hexavoid.campaign.spec import load_campaign_spec
+
+__all__ = ["command"]
+
+
+@click.command("campaign")
+@click.argument("spec")
+@click.option(
+    "--n", "n", type=int, default=None, help="Scenarios [default: the spec's n_scenarios]."
+)
+@click.option("--seed", type=int, default=None, help="Campaign seed [default: the spec's seed].")
+@click.option("--workers", type=int, default=None, help="Local worker processes [all cores].")
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on this Dask scheduler (e.g. tcp://127.0.0.1:8786) instead.",
+)
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder [default: runs/<spec name>]. Re-running on it resumes.",
+)
+@click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override any spec field, e.g. base.duration_s=10 (repeatable).",
+)
+@click.option("--force", is_flag=True, help="Clear a previous campaign in --out and start over.")
+@click.option(
+    "--batch-size",
+    type=int,
+    default=None,
+    help="Scenarios per task [default: sized to about 2 s of work].",
+)
+@click.option("--no-plots", is_flag=True, help="Skip the figures.")
+@click.option("--no-progress", is_flag=True, help="No progress bar or progress lines.")
+def command(
+    spec: str, n: int | None, seed: int | None, workers: int | None, scheduler: str | None,
+    out: Path | None, sets: tuple[str, ...], force: bool, batch_size: int | None,
+    no_plots: bool, no_progress: bool,
+) -> None:  # fmt: skip
+    """Run the campaign SPEC (a TOML file or a built-in name: sim3).
+
+    Writes OUT/runs.parquet (one row per scenario and algorithm), OUT/summary.json and
+    OUT/figures/*.png.
+    """
+    cs = load_campaign_spec(spec, list(sets))
+    out = out or Path("runs") / cs.name
+    summary = run_campaign(
+        cs, n=n, seed=seed, workers=workers, scheduler=scheduler, out=out, force=force,
+        progress=not no_progress, batch_size=batch_size,
+    )  # fmt: skip
+    if not no_plots:
+        from hexavoid.plots.campaign import plot_campaign
+
+        plot_campaign(out)
+    click.echo(json.dumps({k: summary[k] for k in (
+        "campaign", "primary_algorithm", "n_scenarios", "n_rejected_draws", "n_collided",
+        "n_margin_violated", "n_failed", "collision_free_rate", "margin_kept_rate",
+    )}))  # fmt: skip
+    click.echo(f"wrote {out / 'summary.json'}")
