@@ -104,10 +104,17 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
         click.echo(f"Simulation III: {n} cases", err=True)
         from hexavoid.campaign.runner import run_campaign
 
-        campaign = run_campaign("sim3", n=n, seed=None, workers=workers, scheduler=None,
-                                out=out / "sim3", force=False, progress=True)  # fmt: skip
-        figures.append(("Simulation III: separation of every case (Figure 13)",
-                        "sim3/figures/separation_all.png"))  # fmt: skip
+        campaign = run_campaign("sim3", n=n, workers=workers, out=out / "sim3", progress=True)
+        if plots:
+            from hexavoid.plots.campaign import plot_campaign
+
+            plot_campaign(out / "sim3")
+            figures += [
+                ("Simulation III: separation of every case (Figure 13)",
+                 "sim3/figures/separation_all.png"),
+                ("Simulation III: minimum separation by algorithm",
+                 "sim3/figures/min_separation.png"),
+            ]  # fmt: skip
     range_m = load_scenario("sim2").lidar.range_m
     sections = [
         sim1_section(sim1),

@@ -58,7 +58,9 @@ class GuidanceParams(Model):
     prune_horizon_s: float = Field(default=1.0, ge=0.0)
     prune_step_s: PositiveFloat = 0.1
     n_candidates: int = Field(default=36, ge=2)  # aiming points on the tangent circle (ours)
-    goal_tolerance_m: PositiveFloat = 0.2  # "reached the goal" (OPEN-POINTS 23, ours)
+    # "reached the goal" (OPEN-POINTS 23, ours): within this distance and below this speed
+    goal_tolerance_m: PositiveFloat = 0.2
+    goal_speed_mps: PositiveFloat = 0.2
     zero_speed_mps: PositiveFloat = 0.1  # below this the UAV's velocity is "~0" (15)
     # --- open points filled from the profile when not given ---
     speed_limit_mps: PositiveFloat | None = None

@@ -27,8 +27,6 @@ from hexavoid.world.obstacles import Obstacle, sphere_surface_points
 
 __all__ = ["simulate", "build_obstacles"]
 
-_SETTLED_SPEED_MPS = 0.2  # the stop rule's "at rest at the goal"
-
 
 def build_obstacles(sc: Scenario) -> list[Obstacle]:
     return [
@@ -107,7 +105,7 @@ def simulate(sc: Scenario) -> SimResult:
         if (
             gp.stop_rule == "goal_and_clear" and mode != AVOID and f > 0
             and np.linalg.norm(x[0:3] - goal) <= gp.goal_tolerance_m
-            and np.linalg.norm(v_ned) < _SETTLED_SPEED_MPS
+            and np.linalg.norm(v_ned) < gp.goal_speed_mps
             and _clear(obstacles, t_s, x[0:3], v_ned)
         ):  # fmt: skip
             status, k_end = ExitStatus.GOAL_REACHED, k0 + 1
@@ -124,6 +122,7 @@ def simulate(sc: Scenario) -> SimResult:
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=status, trace=trace, safety_margin_m=gp.safety_margin_m,
         duration_s=sc.duration_s, goal_tolerance_m=gp.goal_tolerance_m,
+        goal_speed_mps=gp.goal_speed_mps,
         goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s, step_s=dt,
         obstacle_radius_m=obstacles[0].radius_m if obstacles else None,
         wall_time_s=time.perf_counter() - wall0, message="; ".join(notes),

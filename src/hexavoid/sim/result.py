@@ -63,6 +63,7 @@ class SimResult:
     safety_margin_m: float
     duration_s: float
     goal_tolerance_m: float
+    goal_speed_mps: float
     goal_ned_m: tuple[float, float, float]
     frame_period_s: float
     step_s: float
@@ -84,11 +85,13 @@ class SimResult:
         min_sep = float(sep[i_min]) if has_obs else math.inf
         seen = np.flatnonzero(tr["n_visible"] > 0)
         avoid = intervals_of(t, tr["mode"] == 1, self.step_s)
-        # goal reached: first time within tolerance after the last avoidance interval
+        # goal reached: first time at rest (below goal_speed_mps) within the tolerance of the
+        # goal after the last avoidance interval, as the stop rule judges it
         t_after = avoid[-1][1] if avoid else 0.0
         r = np.column_stack((tr["x_ned_m"], tr["y_ned_m"], tr["z_ned_m"]))
         near = np.linalg.norm(r - np.asarray(self.goal_ned_m), axis=1) <= self.goal_tolerance_m
-        reached = np.flatnonzero(near & (t >= t_after - 1e-9))
+        at_rest = tr["speed_mps"] < self.goal_speed_mps
+        reached = np.flatnonzero(near & at_rest & (t >= t_after - 1e-9))
         speed = tr["speed_mps"][np.isfinite(tr["speed_mps"])]
         return {
             "scenario": self.scenario_name,
