@@ -19,7 +19,13 @@ from hexavoid.sim.output import prepare_out_dir, write_run
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import load_scenario
 
-__all__ = ["command", "ABLATIONS"]
+__all__ = ["command", "ABLATIONS", "CAMPAIGNS"]
+
+# Simulation III as the paper profile flies it, and with the speed its generator assumes.
+CAMPAIGNS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("paper profile", "sim3", ()),
+    ("speed limit 3.5 m/s", "sim3-speed-limit", ("base.guidance.speed_limit_mps=3.5",)),
+)
 
 # One change each against the paper profile: which open point causes which difference.
 ABLATIONS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
@@ -99,28 +105,32 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
         (scen, change, _run(scen, sets, out / "variants" / f"{scen}-{i}", False))
         for i, (scen, change, sets) in enumerate(ABLATIONS)
     ]
-    campaign = None
+    campaigns = []
     if n > 0:
-        click.echo(f"Simulation III: {n} cases", err=True)
         from hexavoid.campaign.runner import run_campaign
+        from hexavoid.campaign.spec import load_campaign_spec
 
-        campaign = run_campaign("sim3", n=n, workers=workers, out=out / "sim3", progress=True)
-        if plots:
-            from hexavoid.plots.campaign import plot_campaign
+        for label, folder, sets in CAMPAIGNS:
+            click.echo(f"Simulation III, {label}: {n} cases", err=True)
+            spec = load_campaign_spec("sim3", list(sets))
+            summary = run_campaign(spec, n=n, workers=workers, out=out / folder, progress=True)
+            campaigns.append((label, summary))
+            if plots:
+                from hexavoid.plots.campaign import plot_campaign
 
-            plot_campaign(out / "sim3")
-            figures += [
-                ("Simulation III: separation of every case (Figure 13)",
-                 "sim3/figures/separation_all.png"),
-                ("Simulation III: minimum separation by algorithm",
-                 "sim3/figures/min_separation.png"),
-            ]  # fmt: skip
+                plot_campaign(out / folder)
+                figures += [
+                    (f"Simulation III, {label}: separation of every case (Figure 13)",
+                     f"{folder}/figures/separation_all.png"),
+                    (f"Simulation III, {label}: minimum separation by algorithm",
+                     f"{folder}/figures/min_separation.png"),
+                ]  # fmt: skip
     range_m = load_scenario("sim2").lidar.range_m
     sections = [
         sim1_section(sim1),
         sim2_section(sim2["proposed"], sim2["baseline"], sim2["none"], range_m),
         filter_section(load_scenario("sim1")),
-        sim3_section(campaign, n),
+        sim3_section(campaigns),
         ablation_section(ablations),
     ]
     (out / "report.md").write_text(report(sections, figures if plots else []), encoding="utf-8")
