@@ -9,19 +9,28 @@ from hypothesis import strategies as st
 from scipy.stats import chi2
 
 from hexavoid.estimation.kalman import (
-    acceleration,
     kf_predict,
     kf_update,
     measurement_matrix,
-    position,
     transition_matrix,
-    velocity,
     virtual_measurement,
 )
 from hexavoid.estimation.track import Track
 from hexavoid.params import EstimatorParams
 
 DT = 0.1  # the LiDAR period
+
+
+def position(x: np.ndarray) -> np.ndarray:
+    return x[0::3]  # eq 19 order: x, x_dot, x_ddot, y, ...
+
+
+def velocity(x: np.ndarray) -> np.ndarray:
+    return x[1::3]
+
+
+def acceleration(x: np.ndarray) -> np.ndarray:
+    return x[2::3]
 H = measurement_matrix()
 
 
@@ -132,13 +141,6 @@ def test_virtual_measurement_is_the_prediction(x_list, dt: float) -> None:
     np.testing.assert_allclose(
         y - H @ transition_matrix(dt, exact=False) @ x, 0.5 * dt**2 * acceleration(x), atol=1e-12
     )
-
-
-def test_state_accessors_follow_eq19_order() -> None:
-    x = np.arange(9.0)
-    np.testing.assert_array_equal(position(x), [0.0, 3.0, 6.0])
-    np.testing.assert_array_equal(velocity(x), [1.0, 4.0, 7.0])
-    np.testing.assert_array_equal(acceleration(x), [2.0, 5.0, 8.0])
 
 
 def test_track_life_cycle() -> None:
