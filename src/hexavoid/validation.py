@@ -18,6 +18,7 @@ __all__ = [
     "PositiveFloat",
     "NonNegFloat",
     "format_validation_error",
+    "whole_steps",
 ]
 
 
@@ -49,6 +50,16 @@ Vec3 = Annotated[tuple[float, float, float], _vector(3)]
 Vec9 = Annotated[tuple[float, float, float, float, float, float, float, float, float], _vector(9)]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegFloat = Annotated[float, Field(ge=0.0)]
+
+
+def whole_steps(period_s: float, dt_s: float, period_name: str, dt_name: str) -> int:
+    """``period_s / dt_s`` when it is a whole number >= 1; else ValueError naming both fields."""
+    ratio = period_s / dt_s
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ValueError(
+            f"{period_name} ({period_s}) must be a whole multiple of {dt_name} ({dt_s})"
+        )
+    return round(ratio)
 
 
 def format_validation_error(err: ValidationError, prefix: str = "") -> str:

@@ -13,11 +13,11 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, Strict, ValidationError, model_validator
+from pydantic import Field, Strict, model_validator
 
 from hexavoid.guidance.options import Algorithm
-from hexavoid.sim.scenario import Scenario, ScenarioError, apply_overrides, parse_toml
-from hexavoid.validation import Model, NonNegFloat, PositiveFloat, format_validation_error
+from hexavoid.sim.scenario import Scenario, load_model
+from hexavoid.validation import Model, NonNegFloat, PositiveFloat, whole_steps
 
 __all__ = ["Uniform", "DrawSpec", "CampaignSpec", "load_campaign_spec", "CAMPAIGN_BUILTINS"]
 
@@ -102,25 +102,16 @@ class CampaignSpec(Model):
         start, goal = self.base.uav.position_ned_m, self.base.uav.goal_ned_m
         if math.dist(start, goal) == 0.0:
             raise ValueError(f"base.uav.goal_ned_m: must differ from the start {start}")
-        ratio = self.series_period_s / self.base.controller.dt_s
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise ValueError(
-                f"series_period_s ({self.series_period_s}) must be a whole multiple of "
-                f"base.controller.dt_s ({self.base.controller.dt_s})"
-            )
+        self.series_stride  # noqa: B018 - raises ValueError when the periods do not nest
         return self
 
     @property
     def series_stride(self) -> int:
         """Number of 100 Hz trace steps between two stored separation samples."""
-        return round(self.series_period_s / self.base.controller.dt_s)
+        return whole_steps(self.series_period_s, self.base.controller.dt_s, "series_period_s",
+                           "base.controller.dt_s")  # fmt: skip
 
 
 def load_campaign_spec(source: str | Path, sets: list[str] | None = None) -> CampaignSpec:
     """A validated campaign spec from a TOML file or built-in name (``sim3``), with ``--set``."""
-    raw, label = parse_toml(source, CAMPAIGN_BUILTINS)
-    raw = apply_overrides(raw, CampaignSpec, sets or [])
-    try:
-        return CampaignSpec.model_validate(raw)
-    except ValidationError as err:
-        raise ScenarioError(format_validation_error(err, prefix=f"{label}: ")) from None
+    return load_model(CampaignSpec, source, CAMPAIGN_BUILTINS, sets)

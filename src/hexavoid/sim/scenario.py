@@ -10,14 +10,14 @@ from __future__ import annotations
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import Field, ValidationError, model_validator
 
 from hexavoid.errors import UserError
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
-from hexavoid.validation import Model, PositiveFloat, Vec3, format_validation_error
+from hexavoid.validation import Model, PositiveFloat, Vec3, format_validation_error, whole_steps
 
 __all__ = [
     "Scenario",
@@ -28,10 +28,12 @@ __all__ = [
     "builtin_path",
     "parse_toml",
     "apply_overrides",
+    "load_model",
     "BUILTINS",
 ]
 
 BUILTINS = ("sim1", "sim2")
+M = TypeVar("M", bound=Model)
 
 
 class ScenarioError(UserError):
@@ -65,17 +67,14 @@ class Scenario(Model):
 
     @model_validator(mode="after")
     def _rates_nest(self) -> Scenario:
-        ratio = self.lidar.period_s / self.controller.dt_s
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise ValueError(
-                f"lidar.period_s ({self.lidar.period_s}) must be a whole multiple of "
-                f"controller.dt_s ({self.controller.dt_s})"
-            )
+        self.steps_per_frame  # noqa: B018 - raises ValueError when the rates do not nest
         return self
 
     @property
     def steps_per_frame(self) -> int:
-        return round(self.lidar.period_s / self.controller.dt_s)
+        """100 Hz steps per LiDAR frame."""
+        return whole_steps(self.lidar.period_s, self.controller.dt_s, "lidar.period_s",
+                           "controller.dt_s")  # fmt: skip
 
     @property
     def n_steps(self) -> int:
@@ -160,11 +159,18 @@ def _model_in(annotation: Any) -> Any:
     return None
 
 
-def load_scenario(source: str | Path, sets: list[str] | None = None) -> Scenario:
-    """A validated scenario from a TOML file or built-in name, with ``--set`` overrides."""
-    raw, label = parse_toml(source, BUILTINS)
-    raw = apply_overrides(raw, Scenario, sets or [])
+def load_model(
+    model: type[M], source: str | Path, builtins: tuple[str, ...], sets: list[str] | None
+) -> M:
+    """A validated ``model`` from a TOML file or built-in name, with ``--set`` overrides."""
+    raw, label = parse_toml(source, builtins)
+    raw = apply_overrides(raw, model, sets or [])
     try:
-        return Scenario.model_validate(raw)
+        return model.model_validate(raw)
     except ValidationError as err:
         raise ScenarioError(format_validation_error(err, prefix=f"{label}: ")) from None
+
+
+def load_scenario(source: str | Path, sets: list[str] | None = None) -> Scenario:
+    """A validated scenario from a TOML file or built-in name, with ``--set`` overrides."""
+    return load_model(Scenario, source, BUILTINS, sets)
