@@ -64,7 +64,7 @@ def test_euler_rates_agree_with_the_dcm_kinematics(
 ) -> None:
     """dC_bn/dt = -[omega_body x] C_bn: the Euler-angle rates must turn C_bn at the body rates."""
     e = np.array([phi, theta, psi])
-    e_dot = euler_rates(phi, theta, p, q, r)
+    e_dot = np.array(euler_rates(phi, theta, p, q, r))
     h = 1e-6
     C_plus = C_bn(*(e + h * e_dot))
     C_minus = C_bn(*(e - h * e_dot))

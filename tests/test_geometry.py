@@ -198,7 +198,7 @@ def test_crossing_obstacle_gives_an_aiming_point_on_the_tangent_circle(candidate
     assert mode == AVOID
     assert t_a == time_to_threat(R_UAV, V_UAV, xhat, r_s, HORIZON_S, STEP_S)
     assert 0.0 < t_a < 5.0
-    c_a = predict_obstacle(xhat, t_a)  # the predicted sphere at t_a (Figure 4c)
+    c_a = np.array(predict_obstacle(xhat, t_a))  # the predicted sphere at t_a (Figure 4c)
     assert np.linalg.norm(aim - c_a) == pytest.approx(r_s, abs=1e-9)
     assert abs((aim - R_UAV) @ (aim - c_a)) < 1e-9  # tangent from the UAV now
     if candidates == "horizontal":

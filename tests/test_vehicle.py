@@ -46,7 +46,7 @@ def test_hover_trim_is_an_equilibrium(psi: float) -> None:
 @pytest.mark.parametrize("psi", [0.0, 0.7, -2.5])
 def test_control_at_the_goal_commands_the_trim_and_the_mixer_realises_it(psi: float) -> None:
     x = _state(r_ned=(4.0, -2.0, -3.0), euler=(0.0, 0.0, psi))
-    u = control(x, x[0:3].copy(), psi, pack_controller(CP, None), VEH)
+    u = np.array(control(x, x[0:3].copy(), psi, pack_controller(CP, None), VEH))
     assert u[0] == pytest.approx(M_KG * G, rel=1e-15)  # eq 7 with zero errors, cos = 1
     assert np.all(u[1:] == 0.0)  # eqs 13-15 with zero errors and rates
     B, B_pinv = allocation_matrix(VP), allocation_pinv(VP)
@@ -121,7 +121,7 @@ def test_desired_tilt_is_clipped_at_the_limit(psi, step_ned, moments) -> None:
     are clipped to the tilt limit, so eqs 13-14 give exactly J omega^2 (+-limit)."""
     x = _state(euler=(0.0, 0.0, psi))
     r_cmd = x[0:3] + np.array([*step_ned, 0.0])
-    u = control(x, r_cmd, psi, pack_controller(CP, None), VEH)
+    u = np.array(control(x, r_cmd, psi, pack_controller(CP, None), VEH))
     assert u[0] == pytest.approx(M_KG * G, rel=1e-15)
     assert u[1] == pytest.approx(moments[0], rel=1e-12, abs=1e-12)
     assert u[2] == pytest.approx(moments[1], rel=1e-12, abs=1e-12)

@@ -32,12 +32,13 @@ GOAL, AVOID = 0, 1  # guidance modes
 
 
 @njit
-def predict_obstacle(xhat: np.ndarray, dt: float) -> np.ndarray:
-    """eq 23: r_e = a dt^2 / 2 + v dt + r, from the estimate ``xhat`` (eq 19 order)."""
-    out = np.empty(3)
-    for k in range(3):
-        out[k] = 0.5 * xhat[3 * k + 2] * dt * dt + xhat[3 * k + 1] * dt + xhat[3 * k]
-    return out
+def predict_obstacle(xhat: np.ndarray, dt: float) -> tuple[float, float, float]:
+    """eq 23: r_e = a dt^2 / 2 + v dt + r [m, NED], from the estimate ``xhat`` (eq 19 order)."""
+    return (
+        0.5 * xhat[2] * dt * dt + xhat[1] * dt + xhat[0],
+        0.5 * xhat[5] * dt * dt + xhat[4] * dt + xhat[3],
+        0.5 * xhat[8] * dt * dt + xhat[7] * dt + xhat[6],
+    )
 
 
 @njit
@@ -69,7 +70,7 @@ def proposed_decision(
     if t_a < 0.0:
         return GOAL, aim, t_a
     # the cone from the UAV now (t_0) to the predicted sphere at t_a (Figure 4c)
-    c_a = predict_obstacle(xhat, t_a)
+    c_a = np.array(predict_obstacle(xhat, t_a))
     v_obs = np.array([xhat[1], xhat[4], xhat[7]])
     c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, -v_obs)
     if inside and opts[G_INSIDE_GOAL] > 0.5:
@@ -90,7 +91,9 @@ def proposed_decision(
     for j in range(n_p + 1):
         o = predict_obstacle(xhat, t_a + j * opts[G_PRUNE_DT])
         for k in range(m):
-            d = math.sqrt(np.sum((cands[k] - o) ** 2))
+            d = math.sqrt(
+                (cands[k, 0] - o[0]) ** 2 + (cands[k, 1] - o[1]) ** 2 + (cands[k, 2] - o[2]) ** 2
+            )
             clearance[k] = min(clearance[k], d)
             if j > 0 and d < r_s:
                 keep[k] = False

@@ -6,8 +6,8 @@ import numpy as np
 
 from hexavoid.jit import njit
 from hexavoid.vehicle.control import control
-from hexavoid.vehicle.dynamics import rk4_step
-from hexavoid.vehicle.mixer import mix
+from hexavoid.vehicle.dynamics import rk4_into
+from hexavoid.vehicle.mixer import mix_into
 
 __all__ = ["fly"]
 
@@ -32,12 +32,15 @@ def fly(
     Row k of ``states`` gets the state at the start of step k and row k of ``wrenches`` the
     wrench the rotors made during it. Returns the final state and False on divergence.
     """
+    work = np.empty((5, x.shape[0]))
+    w2 = np.empty(B_pinv.shape[0])
+    x_next = np.empty_like(x)
     for k in range(states.shape[0]):
         states[k] = x
         u_cmd = control(x, r_cmd_ned, psi_cmd, ctl, veh)
-        _, u = mix(u_cmd, B, B_pinv)
-        wrenches[k] = u
-        x = rk4_step(x, u, veh, dt)
+        mix_into(u_cmd, B, B_pinv, w2, wrenches[k])
+        rk4_into(x, wrenches[k], veh, dt, work, x_next)
+        x, x_next = x_next, x
         for v in x:
             if not (abs(v) < _SANE_STATE):
                 return x, False

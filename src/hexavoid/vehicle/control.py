@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from hexavoid.frames import C_bn, wrap_angle
+from hexavoid.frames import dcm, wrap_angle
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams
 from hexavoid.vehicle.dynamics import V_G, V_JX, V_JY, V_JZ, V_MASS
@@ -41,18 +41,21 @@ def _clip(a: float, lim: float) -> float:
 @njit
 def control(
     x: np.ndarray, r_cmd_ned: np.ndarray, psi_cmd: float, ctl: np.ndarray, veh: np.ndarray
-) -> np.ndarray:
-    """The commanded wrench [T, L, M, N] (eqs 7-15)."""
+) -> tuple[float, float, float, float]:
+    """The commanded wrench (T, L, M, N) [N, N m] (eqs 7-15)."""
     phi, theta, psi = x[6], x[7], x[8]
+    ub, vb, wb = x[3], x[4], x[5]
     p, q, r = x[9], x[10], x[11]
-    C = C_bn(phi, theta, psi)
-    v_ned = C.T @ x[3:6]
+    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(phi, theta, psi)
+    vn = c00 * ub + c10 * vb + c20 * wb  # v_ned = C_bn^T v_b (eq 1)
+    ve = c01 * ub + c11 * vb + c21 * wb
+    vd = c02 * ub + c12 * vb + c22 * wb
     m, g = veh[V_MASS], veh[V_G]
     wv, zv, wh, zh = ctl[C_WV], ctl[C_ZV], ctl[C_WH], ctl[C_ZH]
     # eq 7: T = m (2 zv wv z_dot + wv^2 (z - z_d) + g) / (cos phi cos theta)
     T = (
         m
-        * (2 * zv * wv * v_ned[2] + wv**2 * (x[2] - r_cmd_ned[2]) + g)
+        * (2 * zv * wv * vd + wv**2 * (x[2] - r_cmd_ned[2]) + g)
         / (math.cos(phi) * math.cos(theta))
     )
     # eqs 8-9 written as a velocity loop: a = 2 zh wh (v_cmd - v), v_cmd = wh/(2 zh) (r_d - r);
@@ -64,21 +67,16 @@ def control(
     if vmax > 0.0 and speed_cmd > vmax:
         vx_cmd *= vmax / speed_cmd
         vy_cmd *= vmax / speed_cmd
-    a_cmd_ned = np.array(
-        [2 * zh * wh * (vx_cmd - v_ned[0]), 2 * zh * wh * (vy_cmd - v_ned[1]), 0.0]
-    )
-    a_cmd_body = C @ a_cmd_ned  # eq 10
+    ax = 2 * zh * wh * (vx_cmd - vn)
+    ay = 2 * zh * wh * (vy_cmd - ve)
+    a_u = c00 * ax + c01 * ay  # eq 10: a_body = C_bn [ax, ay, 0]
+    a_v = c10 * ax + c11 * ay
     tilt = ctl[C_TILT]
-    phi_d = _clip(math.atan2(a_cmd_body[1], g), tilt)  # eq 11, limited to +-20 deg
-    theta_d = _clip(math.atan2(-a_cmd_body[0], g), tilt)  # eq 12
-    u = np.empty(4)
-    u[0] = T
-    u[1] = veh[V_JX] * (-2 * ctl[C_ZPHI] * ctl[C_WPHI] * p + ctl[C_WPHI] ** 2 * (phi_d - phi))  # 13
-    u[2] = veh[V_JY] * (
-        -2 * ctl[C_ZTH] * ctl[C_WTH] * q + ctl[C_WTH] ** 2 * (theta_d - theta)
-    )  # 14
+    phi_d = _clip(math.atan2(a_v, g), tilt)  # eq 11, limited to +-20 deg
+    theta_d = _clip(math.atan2(-a_u, g), tilt)  # eq 12
+    w_phi, w_th, w_psi = ctl[C_WPHI], ctl[C_WTH], ctl[C_WPSI]
+    L = veh[V_JX] * (-2 * ctl[C_ZPHI] * w_phi * p + w_phi**2 * (phi_d - phi))  # eq 13
+    M = veh[V_JY] * (-2 * ctl[C_ZTH] * w_th * q + w_th**2 * (theta_d - theta))  # eq 14
     # eq 15 with the yaw rate r (OPEN-POINTS 1) and a wrapped yaw error (OPEN-POINTS 3)
-    u[3] = veh[V_JZ] * (
-        -2 * ctl[C_ZPSI] * ctl[C_WPSI] * r + ctl[C_WPSI] ** 2 * wrap_angle(psi_cmd - psi)
-    )
-    return u
+    N = veh[V_JZ] * (-2 * ctl[C_ZPSI] * w_psi * r + w_psi**2 * wrap_angle(psi_cmd - psi))
+    return T, L, M, N

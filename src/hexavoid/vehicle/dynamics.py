@@ -10,11 +10,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexavoid.frames import C_bn, euler_rates
+from hexavoid.frames import dcm, euler_rates
 from hexavoid.jit import njit
 from hexavoid.params import VehicleParams
 
-__all__ = ["N_STATE", "pack_vehicle", "dynamics", "rk4_step", "velocity_ned"]
+__all__ = [
+    "N_STATE",
+    "pack_vehicle",
+    "dynamics",
+    "dynamics_into",
+    "rk4_step",
+    "rk4_into",
+    "velocity_ned",
+]
 
 N_STATE = 12
 # indices of the packed vehicle array
@@ -28,36 +36,76 @@ def pack_vehicle(vp: VehicleParams) -> np.ndarray:
 
 
 @njit
-def dynamics(x: np.ndarray, u: np.ndarray, veh: np.ndarray) -> np.ndarray:
-    """Time derivative of the state (eqs 1-3, with eq 5's force and moment)."""
+def dynamics_into(x: np.ndarray, u: np.ndarray, veh: np.ndarray, dx: np.ndarray) -> None:
+    """Time derivative of the state (eqs 1-3, with eq 5's force and moment), written into
+    ``dx`` (12,) so that the 100 Hz loop allocates nothing."""
     phi, theta, psi = x[6], x[7], x[8]
-    v_b = x[3:6]
-    w_b = x[9:12]
-    C = C_bn(phi, theta, psi)
+    ub, vb, wb = x[3], x[4], x[5]
+    p, q, r = x[9], x[10], x[11]
+    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(phi, theta, psi)
     m, g = veh[V_MASS], veh[V_G]
-    J = np.array([veh[V_JX], veh[V_JY], veh[V_JZ]])
+    jx, jy, jz = veh[V_JX], veh[V_JY], veh[V_JZ]
+    # eq 1: r_dot = C_bn^T v_b
+    dx[0] = c00 * ub + c10 * vb + c20 * wb
+    dx[1] = c01 * ub + c11 * vb + c21 * wb
+    dx[2] = c02 * ub + c12 * vb + c22 * wb
+    # eq 2: v_dot = F_b / m + C_bn g_n - omega x v_b, with F_b = [0, 0, -T] (eq 5)
+    dx[3] = g * c02 - (q * wb - r * vb)
+    dx[4] = g * c12 - (r * ub - p * wb)
+    dx[5] = -u[0] / m + g * c22 - (p * vb - q * ub)
+    dx[6], dx[7], dx[8] = euler_rates(phi, theta, p, q, r)
+    # eq 3: omega_dot = J^-1 (M - omega x J omega), J diagonal
+    dx[9] = (u[1] - (q * jz * r - r * jy * q)) / jx
+    dx[10] = (u[2] - (r * jx * p - p * jz * r)) / jy
+    dx[11] = (u[3] - (p * jy * q - q * jx * p)) / jz
+
+
+@njit
+def dynamics(x: np.ndarray, u: np.ndarray, veh: np.ndarray) -> np.ndarray:
+    """Time derivative (12,) of the state ``x`` under the wrench ``u``."""
     dx = np.empty(N_STATE)
-    dx[0:3] = C.T @ v_b  # eq 1: r_dot = C_bn^T v_b
-    F_b = np.array([0.0, 0.0, -u[0]])  # eq 5
-    g_b = C @ np.array([0.0, 0.0, g])
-    dx[3:6] = F_b / m + g_b - np.cross(w_b, v_b)  # eq 2
-    dx[6:9] = euler_rates(phi, theta, w_b[0], w_b[1], w_b[2])
-    Jw = J * w_b
-    dx[9:12] = (u[1:4] - np.cross(w_b, Jw)) / J  # eq 3, J diagonal
+    dynamics_into(x, u, veh, dx)
     return dx
 
 
 @njit
+def rk4_into(
+    x: np.ndarray, u: np.ndarray, veh: np.ndarray, dt: float, work: np.ndarray, x_out: np.ndarray
+) -> None:
+    """One classical Runge-Kutta step of :func:`dynamics` with the wrench held over ``dt`` [s],
+    from ``x`` into ``x_out``; ``work`` (5, 12) is scratch space."""
+    k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
+    dynamics_into(x, u, veh, k1)
+    for i in range(N_STATE):
+        xs[i] = x[i] + 0.5 * dt * k1[i]
+    dynamics_into(xs, u, veh, k2)
+    for i in range(N_STATE):
+        xs[i] = x[i] + 0.5 * dt * k2[i]
+    dynamics_into(xs, u, veh, k3)
+    for i in range(N_STATE):
+        xs[i] = x[i] + dt * k3[i]
+    dynamics_into(xs, u, veh, k4)
+    for i in range(N_STATE):
+        x_out[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit
 def rk4_step(x: np.ndarray, u: np.ndarray, veh: np.ndarray, dt: float) -> np.ndarray:
-    """One classical Runge-Kutta step of :func:`dynamics` with the wrench held over ``dt`` [s]."""
-    k1 = dynamics(x, u, veh)
-    k2 = dynamics(x + 0.5 * dt * k1, u, veh)
-    k3 = dynamics(x + 0.5 * dt * k2, u, veh)
-    k4 = dynamics(x + dt * k3, u, veh)
-    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    """:func:`rk4_into` returning the new state."""
+    x_out = np.empty(N_STATE)
+    rk4_into(x, u, veh, dt, np.empty((5, N_STATE)), x_out)
+    return x_out
 
 
 @njit
 def velocity_ned(x: np.ndarray) -> np.ndarray:
     """Velocity in NED [m/s] of state ``x`` (eq 1)."""
-    return C_bn(x[6], x[7], x[8]).T @ x[3:6]
+    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(x[6], x[7], x[8])
+    ub, vb, wb = x[3], x[4], x[5]
+    return np.array(
+        [
+            c00 * ub + c10 * vb + c20 * wb,
+            c01 * ub + c11 * vb + c21 * wb,
+            c02 * ub + c12 * vb + c22 * wb,
+        ]
+    )

@@ -14,7 +14,7 @@ import numpy as np
 from hexavoid.jit import njit
 from hexavoid.params import VehicleParams
 
-__all__ = ["allocation_matrix", "allocation_pinv", "mix"]
+__all__ = ["allocation_matrix", "allocation_pinv", "mix", "mix_into"]
 
 
 def allocation_matrix(vp: VehicleParams) -> np.ndarray:
@@ -37,10 +37,32 @@ def allocation_pinv(vp: VehicleParams) -> np.ndarray:
 
 
 @njit
-def mix(u_cmd: np.ndarray, B: np.ndarray, B_pinv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def mix_into(
+    u_cmd: tuple[float, float, float, float] | np.ndarray,
+    B: np.ndarray,
+    B_pinv: np.ndarray,
+    w2: np.ndarray,
+    u: np.ndarray,
+) -> None:
+    """Rotor commands ``w2`` (6,) for the wrench ``u_cmd``, and into ``u`` (4,) the wrench the
+    clipped rotors really make."""
+    for i in range(B_pinv.shape[0]):
+        acc = 0.0
+        for j in range(4):
+            acc += B_pinv[i, j] * u_cmd[j]
+        w2[i] = max(acc, 0.0)  # w^2 >= 0
+    for i in range(4):
+        acc = 0.0
+        for j in range(B.shape[1]):
+            acc += B[i, j] * w2[j]
+        u[i] = acc
+
+
+@njit
+def mix(
+    u_cmd: tuple[float, float, float, float] | np.ndarray, B: np.ndarray, B_pinv: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Rotor commands ``w2`` for the wrench ``u_cmd``, and the wrench they really make."""
-    w2 = B_pinv @ u_cmd
-    for i in range(w2.shape[0]):
-        if w2[i] < 0.0:
-            w2[i] = 0.0
-    return w2, B @ w2
+    w2, u = np.empty(B_pinv.shape[0]), np.empty(4)
+    mix_into(u_cmd, B, B_pinv, w2, u)
+    return w2, u
