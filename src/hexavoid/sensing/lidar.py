@@ -14,7 +14,7 @@ from hexavoid.frames import C_bn
 from hexavoid.jit import njit
 from hexavoid.params import LidarParams
 
-__all__ = ["pack_lidar", "visible_points", "could_see_sphere"]
+__all__ = ["pack_lidar", "visible_points", "visible_points_of", "could_see_sphere"]
 
 L_RANGE, L_TAN_H, L_TAN_V = 0, 1, 2
 
@@ -33,14 +33,24 @@ def pack_lidar(lp: LidarParams) -> np.ndarray:
 @njit
 def visible_points(points_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray) -> np.ndarray:
     """The rows of ``points_ned`` (n, 3) inside the FoV pyramid of the UAV in state ``x_uav``."""
+    return visible_points_of(points_ned, np.zeros(3), x_uav, lid)
+
+
+@njit
+def visible_points_of(
+    cloud: np.ndarray, origin_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray
+) -> np.ndarray:
+    """The points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid, without building the
+    shifted cloud first (an obstacle's surface about its centre, and the centre)."""
     C = C_bn(x_uav[6], x_uav[7], x_uav[8])
-    n = points_ned.shape[0]
+    n = cloud.shape[0]
     keep = np.empty(n, dtype=np.bool_)
     count = 0
+    ox, oy, oz = origin_ned[0] - x_uav[0], origin_ned[1] - x_uav[1], origin_ned[2] - x_uav[2]
     for i in range(n):
-        dx = points_ned[i, 0] - x_uav[0]
-        dy = points_ned[i, 1] - x_uav[1]
-        dz = points_ned[i, 2] - x_uav[2]
+        dx = cloud[i, 0] + ox
+        dy = cloud[i, 1] + oy
+        dz = cloud[i, 2] + oz
         xb = C[0, 0] * dx + C[0, 1] * dy + C[0, 2] * dz
         ok = xb > 0.0 and xb <= lid[L_RANGE]
         if ok:
@@ -53,7 +63,9 @@ def visible_points(points_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray) -
     j = 0
     for i in range(n):
         if keep[i]:
-            out[j] = points_ned[i]
+            out[j, 0] = cloud[i, 0] + origin_ned[0]
+            out[j, 1] = cloud[i, 1] + origin_ned[1]
+            out[j, 2] = cloud[i, 2] + origin_ned[2]
             j += 1
     return out
 

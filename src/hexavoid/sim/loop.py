@@ -16,7 +16,7 @@ import numpy as np
 from hexavoid.estimation.track import Track
 from hexavoid.guidance.command import AVOID, Guidance
 from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, bounding_sphere
-from hexavoid.sensing.lidar import could_see_sphere, pack_lidar, visible_points
+from hexavoid.sensing.lidar import could_see_sphere, pack_lidar, visible_points_of
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.result import TRACE_COLUMNS, ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
@@ -41,19 +41,28 @@ def build_obstacles(sc: Scenario) -> list[Obstacle]:
     ]
 
 
-def _sense(obstacles: list[Obstacle], t_s: float, x: np.ndarray, lid: np.ndarray) -> np.ndarray:
+def _sense(
+    obstacles: list[Obstacle], centres: list[np.ndarray], x: np.ndarray, lid: np.ndarray
+) -> np.ndarray:
     """All points the LiDAR returns this frame (n, 3); spheres out of reach are skipped."""
     clouds = [
-        visible_points(ob.points(t_s), x, lid)
-        for ob in obstacles
-        if could_see_sphere(ob.position(t_s), ob.radius_m, x, lid)
+        visible_points_of(ob.surface_body, c, x, lid)
+        for ob, c in zip(obstacles, centres, strict=True)
+        if could_see_sphere(c, ob.radius_m, x, lid)
     ]
+    if len(clouds) == 1:
+        return clouds[0]
     return np.concatenate(clouds) if clouds else np.empty((0, 3))
 
 
-def _clear(obstacles: list[Obstacle], t_s: float, r: np.ndarray, v: np.ndarray) -> bool:
+def _clear(
+    obstacles: list[Obstacle], centres: list[np.ndarray], t_s: float, r: np.ndarray, v: np.ndarray
+) -> bool:
     """True when every obstacle is moving away from the UAV (its range is opening)."""
-    return all(float((ob.position(t_s) - r) @ (ob.velocity(t_s) - v)) > 0.0 for ob in obstacles)
+    return all(
+        float((c - r) @ (ob.velocity(t_s) - v)) > 0.0
+        for ob, c in zip(obstacles, centres, strict=True)
+    )
 
 
 def simulate(sc: Scenario) -> SimResult:
@@ -84,10 +93,12 @@ def simulate(sc: Scenario) -> SimResult:
         if ob.surface_distance(x[0:3], 0.0) == 0.0
     ]
     status, k_end = ExitStatus.TIME_LIMIT, n_total
+    stop_at_goal = gp.stop_rule == "goal_and_clear"
     for f in range(n_frames):
         k0 = f * spf
         t_s = k0 * dt
-        pts = _sense(obstacles, t_s, x, lid)
+        centres = [ob.position(t_s) for ob in obstacles]
+        pts = _sense(obstacles, centres, x, lid)
         centre, radius = (None, 0.0)
         if pts.shape[0] > 0:
             centre, radius = bounding_sphere(pts, enclose)
@@ -103,10 +114,10 @@ def simulate(sc: Scenario) -> SimResult:
         row[16] = track.radius_max_m + gp.safety_margin_m if track.started else np.nan
         row[17], row[18] = pts.shape[0], mode
         if (
-            gp.stop_rule == "goal_and_clear" and mode != AVOID and f > 0
-            and np.linalg.norm(x[0:3] - goal) <= gp.goal_tolerance_m
-            and np.linalg.norm(v_ned) < gp.goal_speed_mps
-            and _clear(obstacles, t_s, x[0:3], v_ned)
+            stop_at_goal and mode != AVOID and f > 0
+            and math.dist(x[0:3], goal) <= gp.goal_tolerance_m
+            and math.hypot(*v_ned) < gp.goal_speed_mps
+            and _clear(obstacles, centres, t_s, x[0:3], v_ned)
         ):  # fmt: skip
             status, k_end = ExitStatus.GOAL_REACHED, k0 + 1
             states[k0] = x

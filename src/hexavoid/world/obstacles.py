@@ -46,10 +46,6 @@ class Obstacle:
     def velocity(self, t_s: float) -> np.ndarray:
         return self.v0_ned + self.a_ned * t_s
 
-    def points(self, t_s: float) -> np.ndarray:
-        """Surface points in NED at time ``t_s`` [s], shape (n, 3)."""
-        return self.surface_body + self.position(t_s)
-
     def surface_distance(self, r_ned: np.ndarray, t_s: float) -> float:
         """Distance [m] from ``r_ned`` to the surface, 0 at or inside it (OPEN-POINTS 9)."""
         return max(0.0, float(np.linalg.norm(r_ned - self.position(t_s))) - self.radius_m)
