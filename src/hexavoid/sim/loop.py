@@ -94,10 +94,12 @@ def simulate(sc: Scenario) -> SimResult:
     ]
     status, k_end = ExitStatus.TIME_LIMIT, n_total
     stop_at_goal = gp.stop_rule == "goal_and_clear"
+    t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
+    obstacle_tracks = [ob.position(t_frames_s) for ob in obstacles]  # centres at every frame
     for f in range(n_frames):
         k0 = f * spf
         t_s = k0 * dt
-        centres = [ob.position(t_s) for ob in obstacles]
+        centres = [track_f[f] for track_f in obstacle_tracks]
         pts = _sense(obstacles, centres, x, lid)
         centre, radius = (None, 0.0)
         if pts.shape[0] > 0:
@@ -164,8 +166,8 @@ def _assemble(
     vd = -st * u + sf * ct * v + cf * ct * w
     if obstacles:
         ob = obstacles[0]
-        r_obs = ob.r0_ned + np.outer(t, ob.v0_ned) + 0.5 * np.outer(t * t, ob.a_ned)
-        v_obs = ob.v0_ned + np.outer(t, ob.a_ned)
+        r_obs = ob.position(t[:, None])
+        v_obs = ob.velocity(t[:, None])
         a_obs = np.tile(ob.a_ned, (n, 1))
         sep = np.maximum(0.0, np.linalg.norm(states[:, 0:3] - r_obs, axis=1) - ob.radius_m)
     else:

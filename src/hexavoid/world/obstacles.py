@@ -40,10 +40,12 @@ class Obstacle:
     a_ned: np.ndarray
     surface_body: np.ndarray  # (n, 3) surface points about the centre, fixed orientation
 
-    def position(self, t_s: float) -> np.ndarray:
+    def position(self, t_s: float | np.ndarray) -> np.ndarray:
+        """Centre [m, NED] at ``t_s`` [s]; ``t_s`` of shape (n, 1) gives (n, 3)."""
         return self.r0_ned + self.v0_ned * t_s + 0.5 * self.a_ned * t_s * t_s
 
-    def velocity(self, t_s: float) -> np.ndarray:
+    def velocity(self, t_s: float | np.ndarray) -> np.ndarray:
+        """Velocity [m/s, NED] at ``t_s`` [s]."""
         return self.v0_ned + self.a_ned * t_s
 
     def surface_distance(self, r_ned: np.ndarray, t_s: float) -> float:
