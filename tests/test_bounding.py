@@ -22,7 +22,7 @@ from hexavoid.perception.bounding import (
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.world.obstacles import sphere_surface_points
 
-BRUTE_MAX_N = 96  # farthest_pair checks every pair up to this size, then prunes a grid
+BRUTE_MAX_N = 96  # farthest_pair checks every pair up to this size, then searches windows
 
 
 def _check(P: np.ndarray) -> None:
@@ -96,11 +96,6 @@ def test_farthest_pair_on_a_small_lattice_with_many_ties(P: np.ndarray) -> None:
     _check(P)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="farthest_pair returns i == j (not i < j) for > 96 coincident points: the lower "
-    "bound starts from argmin/argmax along x, which coincide",
-)
 def test_farthest_pair_indices_are_distinct_for_coincident_points() -> None:
     i, j, d2 = farthest_pair(np.full((BRUTE_MAX_N + 1, 3), 2.5))
     assert d2 == 0.0

@@ -31,6 +31,8 @@ def velocity(x: np.ndarray) -> np.ndarray:
 
 def acceleration(x: np.ndarray) -> np.ndarray:
     return x[2::3]
+
+
 H = measurement_matrix()
 
 

@@ -29,8 +29,7 @@ from hexavoid.campaign.spec import CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.campaign.summary import SUMMARY_COLUMNS, summarise
 from hexavoid.errors import UserError
-from hexavoid.sim.loop import simulate
-from hexavoid.sim.scenario import ObstacleConfig
+from hexavoid.sim.warmup import warm_up
 
 __all__ = ["run_campaign", "TARGET_BATCH_S", "default_workers"]
 
@@ -41,31 +40,6 @@ _MIN_COST_S = 1e-3  # floor of the per-scenario cost estimate (excluded draws co
 def default_workers() -> int:
     """The cores this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
-def _warm_jit(spec: CampaignSpec) -> None:
-    """Load or compile every compiled kernel the runs use, here, before any worker starts.
-
-    A short run per algorithm with an obstacle ahead in view, long enough for the filter to
-    become ready, calls every kernel once; workers then load the on-disk cache instead of
-    all compiling at once.
-    """
-    base = spec.base
-    start, goal = np.array(base.uav.position_ned_m), np.array(base.uav.goal_ned_m)
-    heading = (goal - start) / np.linalg.norm(goal - start)
-    ahead = start + 0.5 * base.lidar.range_m * heading
-    obstacle = ObstacleConfig(radius_m=1.0, position_ned_m=tuple(ahead.tolist()),
-                              velocity_ned_mps=tuple((-heading).tolist()))  # fmt: skip
-    frames = base.estimator.delay_steps + 3
-    yaw_deg = math.degrees(math.atan2(heading[1], heading[0]))
-    for algo in spec.algorithms:
-        sc = base.model_copy(update={
-            "duration_s": frames * base.lidar.period_s, "obstacles": [obstacle],
-            "uav": base.uav.model_copy(update={"yaw_deg": yaw_deg}),
-            "guidance": base.guidance.model_copy(update={"algorithm": algo}),
-        })  # fmt: skip
-        with contextlib.suppress(Exception):  # a base that raises is recorded per scenario
-            simulate(sc)
 
 
 @contextlib.contextmanager
@@ -153,7 +127,7 @@ def run_campaign(
     n_resumed = n - int(missing.size)
     if missing.size:
         with _executor(workers, scheduler) as (executor, slots):
-            _warm_jit(spec)  # a process pool starts its workers at the first task, after this
+            warm_up()  # a process pool starts its workers at the first task, after this
             with Progress(spec.name, n, n_resumed, enabled=progress) as bar:
                 _execute(spec, seed, missing, store, executor, slots, batch_size, bar)
     table = store.read(SUMMARY_COLUMNS, n)

@@ -72,12 +72,19 @@ def visible_points_of(
 
 @njit
 def could_see_sphere(c_ned: np.ndarray, radius: float, x_uav: np.ndarray, lid: np.ndarray) -> bool:
-    """False only when no point of a sphere can be in range: its nearest point along the
-    boresight is beyond ``d_a`` or it lies wholly behind the sensor. Exact-safe skip test."""
+    """False only when no point of a sphere can be returned: it lies wholly beyond ``d_a``
+    along the boresight, wholly behind the sensor, or wholly outside one of the pyramid's four
+    side planes ``|y_b| = x_b tan(H/2)``, ``|z_b| = x_b tan(V/2)``. Exact-safe: the radius
+    is taken a little larger than it is, far above rounding."""
     C = C_bn(x_uav[6], x_uav[7], x_uav[8])
-    xb = (
-        C[0, 0] * (c_ned[0] - x_uav[0])
-        + C[0, 1] * (c_ned[1] - x_uav[1])
-        + C[0, 2] * (c_ned[2] - x_uav[2])
-    )
-    return xb - radius <= lid[L_RANGE] and xb + radius > 0.0
+    dx, dy, dz = c_ned[0] - x_uav[0], c_ned[1] - x_uav[1], c_ned[2] - x_uav[2]
+    xb = C[0, 0] * dx + C[0, 1] * dy + C[0, 2] * dz
+    yb = C[1, 0] * dx + C[1, 1] * dy + C[1, 2] * dz
+    zb = C[2, 0] * dx + C[2, 1] * dy + C[2, 2] * dz
+    r = radius * (1.0 + 1e-9) + 1e-9
+    if xb - r > lid[L_RANGE] or xb + r <= 0.0:
+        return False
+    for side, tan_half in ((yb, lid[L_TAN_H]), (zb, lid[L_TAN_V])):
+        if abs(side) - tan_half * xb > r * math.sqrt(1.0 + tan_half * tan_half):
+            return False  # the centre is farther than r outside that side plane
+    return True
