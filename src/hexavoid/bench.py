@@ -22,17 +22,15 @@ from typing import Any
 import numba
 import numpy as np
 
-from hexavoid.estimation.track import Track
-from hexavoid.guidance.command import Guidance
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
-from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR, bounding_sphere
-from hexavoid.sensing.lidar import could_see_sphere, pack_lidar, visible_points_of
-from hexavoid.sim.loop import simulate
+from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
+from hexavoid.sensing.lidar import pack_lidar
+from hexavoid.sim.loop import frame_step, guidance_state, simulate, track_state
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
-from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
+from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step
 from hexavoid.world.obstacles import sphere_surface_points
 
 __all__ = ["machine", "closed_loop", "frame_latency", "campaign_wall", "reference_speedup",
@@ -83,23 +81,23 @@ def closed_loop(
 
 
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
-    """Wall time of each of ``frames`` perception + filter + guidance frames on a cloud of
-    ``n_points`` (see :data:`FRAME_CLOUD`)."""
+    """Wall time of each of ``frames`` perception + filter + guidance frames
+    (:func:`hexavoid.sim.loop.frame_step`, as the loop runs them) on a cloud of ``n_points``
+    (see :data:`FRAME_CLOUD`)."""
     surface = sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points)))
-    lid, period = pack_lidar(LidarParams()), LidarParams().period_s
-    gp = GuidanceParams()
+    lp, gp = LidarParams(), GuidanceParams()
+    lid = pack_lidar(lp)
     x = np.zeros(N_STATE)
-    track = Track(EstimatorParams(), period, gp.exact_transition)
-    guidance = Guidance(gp, np.zeros(3), 0.0)
+    f_s = np.arange(frames) / frames
+    centres = np.column_stack((5.5 - f_s, -0.3 + 0.2 * f_s, np.zeros(frames)))[None]
+    track = track_state(EstimatorParams(), lp.period_s, gp.exact_transition)
+    guidance = guidance_state(gp, np.zeros(3), 0.0)
+    radii = np.array([1.0])
     out = np.empty(frames)
     for f in range(frames):
-        centre = np.array([5.5 - f / frames, -0.3 + 0.2 * f / frames, 0.0])
         t0 = time.perf_counter()
-        pts = visible_points_of(surface, centre, x, lid) if could_see_sphere(
-            centre, 1.0, x, lid) else np.empty((0, 3))  # fmt: skip
-        c, radius = bounding_sphere(pts, ENCLOSE_FARTHEST_PAIR) if len(pts) else (None, 0.0)
-        track.step(c, radius)
-        guidance.step(f * period, x[0:3], velocity_ned(x), track, c, radius)
+        frame_step(x, f, f * lp.period_s, lid, (surface,), centres, radii,
+                   ENCLOSE_FARTHEST_PAIR, track, guidance)  # fmt: skip
         out[f] = time.perf_counter() - t0
     return out
 

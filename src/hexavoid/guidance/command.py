@@ -1,8 +1,8 @@
 """From a decision to the autopilot's command: desired position and yaw (Section 5, eq 25).
 
-One object per run keeps what the guidance must remember between frames: the aiming point
-it holds (OPEN-POINTS 17) and the last yaw command. It sees the UAV's own state, the LiDAR
-measurement and the filter track, never the true obstacle.
+Guidance remembers, between frames, the yaw command and the aiming point it holds
+(OPEN-POINTS 17): ``memory`` (5,) = [psi_cmd, hold_until_s, aim_x, aim_y, aim_z]. It sees
+the UAV's own state, the LiDAR measurement and the filter track, never the true obstacle.
 """
 
 from __future__ import annotations
@@ -11,61 +11,57 @@ import math
 
 import numpy as np
 
-from hexavoid.estimation.track import Track
 from hexavoid.guidance.baseline import baseline_decision
-from hexavoid.guidance.options import Algorithm, GuidanceParams, pack_guidance
+from hexavoid.guidance.options import Algorithm
 from hexavoid.guidance.proposed import AVOID, GOAL, proposed_decision
+from hexavoid.jit import njit
 
-__all__ = ["Guidance", "GOAL", "AVOID"]
+__all__ = ["guidance_step", "new_memory", "algorithm_code", "GOAL", "AVOID"]
 
+A_PROPOSED, A_BASELINE, A_NONE = 0, 1, 2
+_CODES = {Algorithm.PROPOSED: A_PROPOSED, Algorithm.BASELINE: A_BASELINE, Algorithm.NONE: A_NONE}
 _YAW_TO_GOAL_MIN_M = 0.5  # closer than this to the goal, the yaw command is held
 
 
-class Guidance:
-    """Runs once per LiDAR frame and returns ``(mode, r_cmd_ned, psi_cmd)``."""
+def algorithm_code(algorithm: Algorithm) -> int:
+    return _CODES[algorithm]
 
-    def __init__(self, gp: GuidanceParams, goal_ned: np.ndarray, psi0: float) -> None:
-        self.params = gp
-        self.opts = pack_guidance(gp)
-        self.goal = np.asarray(goal_ned, dtype=float)
-        self.psi_cmd = psi0
-        self.aim = self.goal.copy()
-        self.hold_until_s = -math.inf
 
-    def _yaw_to_goal(self, r_uav: np.ndarray) -> float:
-        d = self.goal[:2] - r_uav[:2]
-        if math.hypot(d[0], d[1]) > _YAW_TO_GOAL_MIN_M:
-            self.psi_cmd = math.atan2(d[1], d[0])  # +x_b toward the goal (Section 6.1)
-        return self.psi_cmd
+def new_memory(psi0_rad: float) -> np.ndarray:
+    """Guidance memory at the start: yaw command = the initial yaw, nothing held."""
+    return np.array([psi0_rad, -np.inf, 0.0, 0.0, 0.0])
 
-    def step(
-        self,
-        t_s: float,
-        r_uav: np.ndarray,
-        v_uav: np.ndarray,
-        track: Track,
-        centre_ned: np.ndarray | None,
-        radius_m: float,
-    ) -> tuple[int, np.ndarray, float]:
-        gp = self.params
-        mode, aim, facing = GOAL, self.goal, None
-        if gp.algorithm is Algorithm.PROPOSED and track.ready:
-            r_s = track.radius_max_m + gp.safety_margin_m  # eq 18 with the running maximum
-            mode, aim, _ = proposed_decision(r_uav, v_uav, track.x, r_s, self.opts)
-            facing = track.x[0::3]
-        elif gp.algorithm is Algorithm.BASELINE and centre_ned is not None:
-            r_s = radius_m + gp.safety_margin_m  # eq 18, this frame's sphere
-            mode, aim = baseline_decision(r_uav, v_uav, centre_ned, r_s, self.opts)
-            facing = centre_ned
-        if mode == GOAL:
-            aim = self.goal
-        if mode == AVOID:
-            self.aim = aim
-            self.hold_until_s = t_s + gp.avoid_hold_s
-        elif t_s < self.hold_until_s - 1e-9:  # OPEN-POINTS 17: keep avoiding a while
-            mode, aim = AVOID, self.aim
-        if mode == AVOID and facing is not None:
-            # eq 25 with atan2 (OPEN-POINTS 3): the LiDAR faces the obstacle's centre
-            self.psi_cmd = math.atan2(facing[1] - r_uav[1], facing[0] - r_uav[0])
-            return mode, aim, self.psi_cmd
-        return mode, aim, self._yaw_to_goal(r_uav) if mode == GOAL else self.psi_cmd
+
+@njit
+def guidance_step(
+    algorithm: int, t_s: float, r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray,
+    ready: bool, radius_max_m: float, seen: bool, centre_ned: np.ndarray, radius_m: float,
+    safety_margin_m: float, hold_s: float, opts: np.ndarray, goal_ned: np.ndarray,
+    memory: np.ndarray,
+) -> tuple[int, np.ndarray, float]:  # fmt: skip
+    """One frame: ``(mode, r_cmd_ned, psi_cmd)``, updating ``memory`` in place."""
+    mode, aim = GOAL, goal_ned
+    facing, fx, fy = False, 0.0, 0.0
+    if algorithm == A_PROPOSED and ready:
+        r_s = radius_max_m + safety_margin_m  # eq 18 with the running maximum
+        mode, aim, _ = proposed_decision(r_uav, v_uav, xhat, r_s, opts)
+        facing, fx, fy = True, xhat[0], xhat[3]
+    elif algorithm == A_BASELINE and seen:
+        r_s = radius_m + safety_margin_m  # eq 18, this frame's sphere
+        mode, aim = baseline_decision(r_uav, v_uav, centre_ned, r_s, opts)
+        facing, fx, fy = True, centre_ned[0], centre_ned[1]
+    if mode == AVOID:
+        memory[2:5] = aim
+        memory[1] = t_s + hold_s
+    elif t_s < memory[1] - 1e-9:  # OPEN-POINTS 17: keep avoiding a while
+        mode, aim = AVOID, memory[2:5].copy()
+    else:
+        aim = goal_ned
+    if mode == AVOID:
+        if facing:  # eq 25 with atan2 (OPEN-POINTS 3): the LiDAR faces the obstacle's centre
+            memory[0] = math.atan2(fy - r_uav[1], fx - r_uav[0])
+    else:
+        dx, dy = goal_ned[0] - r_uav[0], goal_ned[1] - r_uav[1]
+        if math.hypot(dx, dy) > _YAW_TO_GOAL_MIN_M:
+            memory[0] = math.atan2(dy, dx)  # +x_b toward the goal (Section 6.1)
+    return mode, aim, memory[0]
