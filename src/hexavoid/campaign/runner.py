@@ -33,7 +33,7 @@ from hexavoid.sim.warmup import warm_up
 
 __all__ = ["run_campaign", "TARGET_BATCH_S", "default_workers"]
 
-TARGET_BATCH_S = 2.0  # wall time one batch should take on one worker
+TARGET_BATCH_S = 1.0  # wall time one batch should take on one worker
 _MIN_COST_S = 1e-3  # floor of the per-scenario cost estimate (excluded draws cost ~nothing)
 
 
@@ -47,7 +47,10 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Exec
     """The executor and its number of parallel slots."""
     if scheduler is None:
         n = workers or default_workers()
-        ctx = multiprocessing.get_context("spawn")  # no fork of a process with threads
+        # workers fork from a clean server process that has imported the batch code once
+        # (no fork of this process, which may run threads; no import per worker)
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["hexavoid.campaign.batch"])
         with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
             yield pool, n
         return

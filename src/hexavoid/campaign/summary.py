@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
-from scipy.stats import binomtest, norm
+from scipy.special import bdtr
 
 from hexavoid.campaign.spec import CampaignSpec
 
@@ -25,7 +25,7 @@ SUMMARY_COLUMNS = [
     "excluded", "rejected_draws", "collided", "margin_violated", "min_separation_m",
     "exit_status", "goal_reached_time_s", "error", "wall_time_s",
 ]  # fmt: skip
-_Z95 = float(norm.ppf(0.975))
+_Z95 = 1.959963984540054  # scipy.stats.norm.ppf(0.975)
 _MAX_LISTED_FAILURES = 100
 _SAME_M = 1e-6  # run summaries round separations to 1e-6 m
 
@@ -100,7 +100,10 @@ def _algorithm(cols: dict[str, np.ndarray]) -> dict[str, Any]:
 
 def _paired(ok_a: np.ndarray, ok_b: np.ndarray) -> dict[str, Any]:
     only_a, only_b = int((ok_a & ~ok_b).sum()), int((ok_b & ~ok_a).sum())
-    p = binomtest(only_a, only_a + only_b).pvalue if only_a + only_b else 1.0
+    # exact two-sided McNemar: Binomial(only_a + only_b, 1/2) is symmetric, so
+    # p = 2 P(X <= min); the same value as scipy.stats.binomtest, without importing stats
+    n = only_a + only_b
+    p = min(1.0, 2.0 * float(bdtr(min(only_a, only_b), n, 0.5))) if n else 1.0
     return {
         "both": int((ok_a & ok_b).sum()), "neither": int((~ok_a & ~ok_b).sum()),
         "only_a": only_a, "only_b": only_b, "mcnemar_p": float(f"{p:.3g}"),

@@ -8,7 +8,6 @@ Joseph form, which keeps ``P`` symmetric positive semi-definite.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from hexavoid.jit import njit
 
@@ -78,6 +77,8 @@ def steady_state_error_poles(
     The estimation error of a converged filter evolves as ``e_k+1 = (I - K H) F e_k``; a pole
     near -1 means an error that flips sign every frame and dies slowly.
     """
+    import scipy.linalg  # only the report needs it
+
     P = scipy.linalg.solve_discrete_are(F.T, H.T, Q, R)  # prior covariance
     K = P @ H.T @ np.linalg.inv(H @ P @ H.T + R)
     poles: np.ndarray = np.linalg.eigvals((np.eye(F.shape[0]) - K @ H) @ F)
