@@ -21,10 +21,24 @@ from hexavoid.sim.scenario import load_scenario
 
 __all__ = ["command", "ABLATIONS", "CAMPAIGNS"]
 
-# Simulation III as the paper profile flies it, and with the speed its generator assumes.
+# Simulation III as the paper profile flies it, with the speed its generator assumes, and one
+# diagnostic variant that changes the filter tuning and the persistence (OPEN-POINTS 17, 18).
 CAMPAIGNS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("paper profile", "sim3", ()),
     ("speed limit 3.5 m/s", "sim3-speed-limit", ("base.guidance.speed_limit_mps=3.5",)),
+    # a diagnostic, not the paper: is the filter tuning and mode chatter what costs the most?
+    (
+        "diagnostic: speed limit, filter from the first measurement, R = 0.01 m^2, hold 1 s",
+        "sim3-diagnostic",
+        (
+            "base.guidance.speed_limit_mps=3.5",
+            "base.guidance.avoid_hold_s=1.0",
+            "base.estimator.init=first_measurement",
+            "base.estimator.p0_diag=[1.0, 25.0, 4.0, 1.0, 25.0, 4.0, 1.0, 25.0, 4.0]",
+            "base.estimator.r_diag_m2=[0.01, 0.01, 0.01]",
+            "base.estimator.q_diag=[1e-4, 1e-3, 0.1, 1e-4, 1e-3, 0.1, 1e-4, 1e-3, 0.1]",
+        ),
+    ),
 )
 
 # One change each against the paper profile: which open point causes which difference.

@@ -54,7 +54,10 @@ def sim3_section(campaigns: list[tuple[str, dict[str, Any]]]) -> str:
         f"obstacles at 2-6 m/s plus up to 2 m/s^2 and a tilt-limited lateral acceleration of "
         f"g tan 20 deg = 3.57 m/s^2, part of these encounters cannot be kept beyond 2 m by any "
         f"manoeuvre started at first detection; the `none` rows show how many were never "
-        f"dangerous, and the pairs below how many each method saved.\n"
+        f"dangerous, and the pairs below how many each method saved. A campaign labelled "
+        f"'diagnostic' is not the paper: it changes only the filter's start and tuning and "
+        f"holds an avoidance 1 s, to show how much of the gap the filter transient and the "
+        f"mode chatter explain.\n"
     )
     return "\n".join(out + pairs) + "\n"
 

@@ -140,8 +140,9 @@ def sim2_section(proposed: SimResult, baseline: SimResult, none: SimResult, rang
             "0 m at 4.26 s",
             f"{fmt(sb['min_separation_m'], 'm', 4)} at {fmt(sb['min_separation_time_s'])}"
             + (f", contact from {fmt(fb.first_contact)}" if fb.first_contact is not None else ""),
-            "the baseline's outcome depends on the encounter geometry, which the faster UAV "
-            "changes (see the speed-limit variant below)",
+            ("not reproduced: " if fb.first_contact is None else "reproduced: ")
+            + "the baseline's outcome depends on the encounter geometry, which the faster UAV "
+            "changes; the speed-limited variant below flies the paper's timeline",
         ),
         (
             "D: proposed back to the goal",
@@ -153,8 +154,9 @@ def sim2_section(proposed: SimResult, baseline: SimResult, none: SimResult, rang
             "E: obstacle leaves the LiDAR",
             "6.6 s",
             fmt(fp.last_seen),
-            "the fast UAV passes the obstacle earlier; afterwards eq 22's virtual measurement "
-            "carries the estimate on its last acceleration",
+            "the fast UAV meets the obstacle earlier and its tilt turns the field of view away "
+            "during the manoeuvre (row C); from then on eq 22's virtual measurement carries the "
+            "estimate on its last acceleration",
         ),
         (
             "F: proposed reaches the goal",
