@@ -46,3 +46,26 @@ def test_a_local_campaign_never_loads_the_dask_client(tmp_path: Path) -> None:
                  "--set", "base.duration_s=2.0"], tmp_path)  # fmt: skip
     assert "CODE 0" in proc.stdout, proc.stderr
     assert "DISTRIBUTED False" in proc.stdout
+
+
+def _small_files(limit_bytes: int) -> None:
+    """In the child: writes past ``limit_bytes`` fail with EFBIG, as on a full disk."""
+    import resource
+    import signal
+
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+
+def test_a_write_that_fails_midway_is_one_clear_line(tmp_path: Path) -> None:
+    """A real write refused by the kernel while the campaign stores its first batch."""
+    out = tmp_path / "c"
+    proc = subprocess.run(
+        [sys.executable, "-m", "hexavoid.cli", "campaign", "sim3", "--n", "2", "--workers", "1",
+         "--out", str(out), "--no-plots", "--no-progress", "--set", "base.duration_s=2.0"],
+        capture_output=True, text=True, timeout=300, check=False,
+        preexec_fn=lambda: _small_files(6000),
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "cannot write" in proc.stderr and "File too large" in proc.stderr
