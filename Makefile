@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= paper-out
 
-.PHONY: paper test lint typecheck unit bench clean
+.PHONY: paper test lint typecheck unit bench clean clean-jit
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -38,5 +38,9 @@ test: lint typecheck unit
 bench: $(VENV)/.installed
 	$(BIN)/hexavoid bench
 
-clean:
+# numba's on-disk cache does not notice an edit of a compiled function in another module
+clean-jit:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-jit
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache
