@@ -7,9 +7,6 @@ from pathlib import Path
 
 import click
 
-from hexavoid.campaign.runner import run_campaign
-from hexavoid.campaign.spec import load_campaign_spec
-
 __all__ = ["command"]
 
 
@@ -59,6 +56,9 @@ def command(
     Writes OUT/runs.parquet (one row per scenario and algorithm), OUT/summary.json and
     OUT/figures/*.png.
     """
+    from hexavoid.campaign.runner import run_campaign  # here: the other commands start faster
+    from hexavoid.campaign.spec import load_campaign_spec
+
     cs = load_campaign_spec(spec, list(sets))
     out = out or Path("runs") / cs.name
     summary = run_campaign(
