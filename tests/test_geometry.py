@@ -149,7 +149,7 @@ def test_predict_obstacle_is_constant_acceleration() -> None:
 def test_time_to_threat_constant_velocity(r_uav, u, n_raw, d0, v_obs, v_uav, r_s, miss) -> None:
     """UAV and obstacle close along u at v_obs + v_uav, the obstacle offset by ``miss`` square
     to u: the distance is sqrt(miss^2 + (d0 - vc t)^2). The answer is the first grid time at
-    which it is below r_s, or -1."""
+    which it is below r_s, or -1 (also when a grazing pass lies between two grid times)."""
     n_perp = n_raw - (n_raw @ u) * u
     assume(np.linalg.norm(n_perp) > 0.1)
     n_perp /= np.linalg.norm(n_perp)
@@ -161,12 +161,14 @@ def test_time_to_threat_constant_velocity(r_uav, u, n_raw, d0, v_obs, v_uav, r_s
     if miss >= r_s or vc < 1e-9:
         assert t_a == -1.0
         return
-    t_star = (d0 - math.sqrt(r_s * r_s - miss * miss)) / vc  # first touch of the r_s sphere
+    half_chord = math.sqrt(r_s * r_s - miss * miss)
+    t_star, t_exit = (d0 - half_chord) / vc, (d0 + half_chord) / vc  # inside the r_s sphere
     ratio = t_star / STEP_S
     assume(abs(ratio - round(ratio)) > 1e-6)  # not on a grid point (rounding decides those)
     j = math.floor(ratio) + 1
-    if j * STEP_S > HORIZON_S + 1e-9:
-        assert t_a == -1.0
+    assume(abs(j * STEP_S - t_exit) > 1e-6)
+    if j * STEP_S > min(HORIZON_S + 1e-9, t_exit):  # past the horizon, or a grazing pass
+        assert t_a == -1.0  # that falls between two grid points
     else:
         assert t_a == pytest.approx(j * STEP_S, abs=1e-12)
 

@@ -41,8 +41,8 @@ def assemble_trace(
     else:
         r_obs = v_obs = a_obs = np.full((n, 3), np.nan)
         sep = np.full(n, np.nan)
-    cols = np.column_stack(
-        (t, states, v_ned, np.linalg.norm(v_ned, axis=1), per_step[:, 0:4], wrenches,
-         r_obs, v_obs, a_obs, per_step[:, 4:19], sep)
-    )  # fmt: skip
-    return {name: cols[:, i].copy() for i, name in enumerate(TRACE_COLUMNS)}
+    speed = np.linalg.norm(v_ned, axis=1)
+    blocks = (t[:, None], states, v_ned, speed[:, None], per_step[:, 0:4], wrenches,
+              r_obs, v_obs, a_obs, per_step[:, 4:19], sep[:, None])  # fmt: skip
+    columns = [block[:, j] for block in blocks for j in range(block.shape[1])]
+    return dict(zip(TRACE_COLUMNS, columns, strict=True))
