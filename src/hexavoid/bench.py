@@ -51,9 +51,10 @@ def machine() -> dict[str, Any]:
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
                 break
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    from hexavoid.campaign.runner import default_workers
+
     return {
-        "cpu": cpu, "cores": usable, "platform": platform.platform(),
+        "cpu": cpu, "cores": default_workers(), "platform": platform.platform(),
         "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
     }  # fmt: skip
 
@@ -198,10 +199,7 @@ def run_all(points: tuple[int, ...] = (1000, 10000, 100000), frames: int = 200,
     """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document)."""
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
-    try:
-        mc: dict[str, Any] | None = campaign_wall(n=mc_n)
-    except ImportError as err:  # the campaign runner is an optional part of an install
-        mc, notes["mc500_wall_s"] = None, f"campaign runner not available: {err}"
+    mc = campaign_wall(n=mc_n)
     rotor = rotorpy_dynamics()
     if rotor is None:
         notes["dynamics_vs_rotorpy"] = "RotorPy not installed (pip install 'hexavoid[bench]')"
@@ -211,7 +209,7 @@ def run_all(points: tuple[int, ...] = (1000, 10000, 100000), frames: int = 200,
         "closed_loop": loop,
         "frame_latency_ms": frame_latency(points, frames),
         "frame_cloud": FRAME_CLOUD,
-        "mc500_wall_s": None if mc is None else mc["wall_s"],
+        "mc500_wall_s": mc["wall_s"],
         "campaign": mc,
         "reference_speedup": reference_speedup(repeats=max(1, repeats // 2)),
         "dynamics_vs_rotorpy": rotor,
