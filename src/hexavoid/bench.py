@@ -30,12 +30,13 @@ from hexavoid.sensing.lidar import pack_lidar
 from hexavoid.sim.loop import frame_step, guidance_state, simulate, track_state
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
-from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step
+from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
 from hexavoid.world.obstacles import sphere_surface_points
 
 __all__ = ["machine", "closed_loop", "frame_latency", "campaign_wall", "reference_speedup",
            "rotorpy_dynamics", "run_all", "FRAME_CLOUD"]  # fmt: skip
 
+FRAME_POINTS = (1000, 10000, 100000)  # cloud sizes of the frame latency
 FRAME_CLOUD = (
     "the whole surface of a 1 m sphere (Fibonacci lattice, spacing chosen for the count) 4.5 to "
     "5.5 m ahead of a level UAV, all of it inside the eq-16 FoV (no occlusion: the back side "
@@ -89,6 +90,7 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     lp, gp = LidarParams(), GuidanceParams()
     lid = pack_lidar(lp)
     x = np.zeros(N_STATE)
+    v_ned = velocity_ned(x)
     f_s = np.arange(frames) / frames
     centres = np.column_stack((5.5 - f_s, -0.3 + 0.2 * f_s, np.zeros(frames)))[None]
     track = track_state(EstimatorParams(), lp.period_s, gp.exact_transition)
@@ -97,15 +99,13 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     out = np.empty(frames)
     for f in range(frames):
         t0 = time.perf_counter()
-        frame_step(x, f, f * lp.period_s, lid, (surface,), centres, radii,
+        frame_step(x, v_ned, f, f * lp.period_s, lid, (surface,), centres, radii,
                    ENCLOSE_FARTHEST_PAIR, track, guidance)  # fmt: skip
         out[f] = time.perf_counter() - t0
     return out
 
 
-def frame_latency(
-    points: tuple[int, ...] = (1000, 10000, 100000), frames: int = 200
-) -> dict[str, Any]:
+def frame_latency(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200) -> dict[str, Any]:
     """Per-frame latency [ms], median and p99, keyed by the point count as a string."""
     warm_up()
     _frame_times_s(min(points), 3)
@@ -194,7 +194,7 @@ def rotorpy_dynamics(sim_s: float = 2.0, repeats: int = 3) -> dict[str, Any] | N
             "rotorpy_over_hexavoid": theirs / ours, "rotorpy": version("rotorpy")}  # fmt: skip
 
 
-def run_all(points: tuple[int, ...] = (1000, 10000, 100000), frames: int = 200,
+def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200,
             mc_n: int = 500, repeats: int = 7) -> dict[str, Any]:  # fmt: skip
     """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document)."""
     notes: dict[str, str] = {}

@@ -72,8 +72,8 @@ def _table(r: dict[str, Any]) -> str:
 def command(as_json: bool, points: tuple[int, ...], frames: int, mc_n: int, repeats: int) -> None:
     """Measure the closed-loop real-time factor, the per-frame latency, the Monte Carlo wall
     time, the speed-up over the reference (uncompiled) path and RotorPy's dynamics cost."""
-    from hexavoid.bench import run_all
+    from hexavoid.bench import FRAME_POINTS, run_all
 
-    result = run_all(points=points or (1000, 10000, 100000), frames=frames, mc_n=mc_n,
+    result = run_all(points=points or FRAME_POINTS, frames=frames, mc_n=mc_n,
                      repeats=repeats)  # fmt: skip
     click.echo(json.dumps(result, indent=2) if as_json else _table(result))

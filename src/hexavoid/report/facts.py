@@ -98,7 +98,8 @@ class TraceFacts:
         t0 = self.s["first_detection_time_s"]
         if t0 is None:
             return 0, None
-        frame = np.isclose(np.mod(tr["t_s"] + 1e-9, self.result.frame_period_s), 1e-9, atol=1e-6)
+        spf = round(self.result.frame_period_s / self.result.step_s)
+        frame = np.arange(tr["t_s"].size) % spf == 0  # the first 100 Hz row of each frame
         blind = frame & (tr["t_s"] >= t0) & (tr["n_visible"] == 0) & (tr["separation_m"] < range_m)
         hits = np.flatnonzero(blind)
         return int(hits.size), (float(tr["t_s"][hits[0]]) if hits.size else None)

@@ -88,7 +88,8 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
 
 @njit
 def frame_step(
-    x: np.ndarray, f: int, t_s: float, lid: np.ndarray, surfaces: tuple, centres: np.ndarray,
+    x: np.ndarray, v_ned: np.ndarray, f: int, t_s: float, lid: np.ndarray, surfaces: tuple,
+    centres: np.ndarray,
     radii: np.ndarray, enclose: int, track: tuple, guidance: tuple,
 ) -> tuple[int, bool, np.ndarray, int, np.ndarray, float]:  # fmt: skip
     """One LiDAR frame: sense, bound, estimate, decide. Returns the number of points seen,
@@ -103,7 +104,7 @@ def frame_step(
     track_step(xh, P, meta, centre, seen, radius, F, H, Q, R, period_s, init_first,
                update_first)  # fmt: skip
     mode, r_cmd, psi_cmd = guidance_step(
-        algorithm, t_s, x[0:3], velocity_ned(x), xh, track_ready(meta, delay), meta[M_RADIUS],
+        algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
         seen, centre, radius, d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip
     return pts.shape[0], seen, centre, mode, r_cmd, psi_cmd
@@ -128,10 +129,10 @@ def run_frames(
     for f in range(frames.shape[0]):
         k0 = f * spf
         t_s = k0 * dt
-        n_seen, seen, centre, mode, r_cmd, psi_cmd = frame_step(
-            x, f, t_s, lid, surfaces, centres, radii, enclose, track, guidance
-        )
         v_ned = velocity_ned(x)
+        n_seen, seen, centre, mode, r_cmd, psi_cmd = frame_step(
+            x, v_ned, f, t_s, lid, surfaces, centres, radii, enclose, track, guidance
+        )
         row = frames[f]
         row[0:3], row[3] = r_cmd, psi_cmd
         if meta[M_STARTED] > 0.0:
@@ -212,7 +213,7 @@ def simulate(sc: Scenario) -> SimResult:
     return SimResult(
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,
-        duration_s=sc.duration_s, goal_tolerance_m=gp.goal_tolerance_m,
+        goal_tolerance_m=gp.goal_tolerance_m,
         goal_speed_mps=gp.goal_speed_mps,
         goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s, step_s=dt,
         obstacle_radius_m=obstacles[0].radius_m if obstacles else None,

@@ -61,7 +61,6 @@ class SimResult:
     exit_status: ExitStatus
     trace: dict[str, np.ndarray]
     safety_margin_m: float
-    duration_s: float
     goal_tolerance_m: float
     goal_speed_mps: float
     goal_ned_m: tuple[float, float, float]
