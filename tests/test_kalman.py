@@ -68,8 +68,8 @@ def _monte_carlo(Q: np.ndarray, R: np.ndarray, exact_filter: bool, seed: int):
         for k in range(N_STEPS):
             x_true = F_true @ x_true + Lq @ rng.standard_normal(9)
             y = H @ x_true + Lr @ rng.standard_normal(3)
-            x, P = kf_predict(x, P, F_filt, Q)
-            x, P, nis[i, k] = kf_update(x, P, y, H, R)
+            kf_predict(x, P, F_filt, Q)
+            nis[i, k] = kf_update(x, P, y, R)
             e = x_true - x
             nees[i, k] = e @ np.linalg.solve(P, e)
     return nees, nis
@@ -105,6 +105,45 @@ def test_eq20_as_printed_is_inconsistent_with_constant_acceleration(case: str) -
     assert nees.mean() > 10.0
 
 
+def _block_diagonal_spd(rng: np.random.Generator, scale: float) -> np.ndarray:
+    """A random 9x9 SPD matrix with three 3x3 axis blocks and no cross-axis terms."""
+    blocks = []
+    for _ in range(3):
+        A = rng.normal(0.0, scale, (3, 3))
+        blocks.append(A @ A.T + 1e-3 * scale**2 * np.eye(3))
+    M = np.zeros((9, 9))
+    for a, blk in enumerate(blocks):
+        M[3 * a : 3 * a + 3, 3 * a : 3 * a + 3] = blk
+    return M
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), exact=st.booleans())
+def test_axis_by_axis_filter_equals_the_9_state_matrix_form(seed: int, exact: bool) -> None:
+    """Predict and update, computed on the axis blocks, equal the textbook 9-state formulas
+    (x = F x, P = F P F^T + Q; K = P H^T S^-1, Joseph form) on block-diagonal P, Q, R."""
+    rng = np.random.default_rng(seed)
+    F = transition_matrix(DT, exact)
+    P, Q = _block_diagonal_spd(rng, 1.0), _block_diagonal_spd(rng, 0.1)
+    R = np.diag(rng.uniform(1e-4, 1.0, 3))
+    x, y = rng.normal(0.0, 5.0, 9), rng.normal(0.0, 5.0, 3)
+    x_pred, P_pred = F @ x, F @ P @ F.T + Q
+    S = H @ P_pred @ H.T + R
+    K = P_pred @ H.T @ np.linalg.inv(S)
+    nu = y - H @ x_pred
+    IKH = np.eye(9) - K @ H
+    x_want, P_want = x_pred + K @ nu, IKH @ P_pred @ IKH.T + K @ R @ K.T
+    kf_predict(x, P, F, Q)
+    np.testing.assert_allclose(x, x_pred, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(P, P_pred, rtol=1e-12, atol=1e-12)
+    nis = kf_update(x, P, y, R)
+    np.testing.assert_allclose(x, x_want, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(P, 0.5 * (P_want + P_want.T), rtol=1e-10, atol=1e-12)
+    assert nis == pytest.approx(float(nu @ np.linalg.solve(S, nu)), rel=1e-10)
+    off_axis = np.kron(1.0 - np.eye(3), np.ones((3, 3))).astype(bool)
+    assert not P[off_axis].any()  # no cross-axis term appears
+
+
 @settings(max_examples=50, deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),
@@ -119,9 +158,9 @@ def test_covariance_stays_symmetric_psd(seed: int, log_r: float, exact: bool, up
     R = 10.0**log_r * np.eye(3)
     x, P = np.zeros(9), np.diag(rng.uniform(0.0, 10.0, 9))
     for do_update in updates:
-        x, P = kf_predict(x, P, F, Q)
+        kf_predict(x, P, F, Q)
         if do_update:
-            x, P, nis = kf_update(x, P, rng.normal(0.0, 10.0, 3), H, R)
+            nis = kf_update(x, P, rng.normal(0.0, 10.0, 3), R)
             assert nis >= 0.0
             np.testing.assert_array_equal(P, P.T)  # the update symmetrises exactly
         ev = np.linalg.eigvalsh(0.5 * (P + P.T))
@@ -192,6 +231,7 @@ def test_virtual_update_keeps_the_prediction_and_shrinks_the_covariance() -> Non
     tr.step(np.array([4.7, 0.1, -3.0]), 1.0)
     x_prev, P_prev = tr.x.copy(), tr.P.copy()
     tr.step(None, 0.0)
-    x_pred, P_pred = kf_predict(x_prev, P_prev, tr.F, tr.Q)
+    x_pred, P_pred = x_prev.copy(), P_prev.copy()
+    kf_predict(x_pred, P_pred, tr.F, tr.Q)
     np.testing.assert_allclose(tr.x, x_pred, rtol=0, atol=1e-12)
     assert np.trace(tr.P) < np.trace(P_pred)

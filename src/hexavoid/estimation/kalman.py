@@ -3,6 +3,12 @@
 State order (eq 19): ``[x, x_dot, x_ddot, y, y_dot, y_ddot, z, z_dot, z_ddot]`` in NED [m, m/s,
 m/s^2]. The measurement is the bounding-sphere centre (eq 21). The covariance update is the
 Joseph form, which keeps ``P`` symmetric positive semi-definite.
+
+F, H, Q and R have no terms that couple two axes (Table 1's Q and R are diagonal, and the
+transition acts on each axis alone), so a P that starts without them keeps none, and the
+9-state filter is exactly three 3-state filters on the blocks ``[3a:3a+3, 3a:3a+3]``. That is
+how :func:`kf_predict` and :func:`kf_update` compute it, in place, with the cross-axis terms of
+``P`` left untouched (zero); ``tests/test_kalman.py`` checks them against the 9x9 matrix form.
 """
 
 from __future__ import annotations
@@ -38,26 +44,48 @@ def measurement_matrix() -> np.ndarray:
 
 
 @njit
-def kf_predict(
-    x: np.ndarray, P: np.ndarray, F: np.ndarray, Q: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Time update: ``x = F x``, ``P = F P F^T + Q``."""
-    return F @ x, F @ P @ F.T + Q
+def kf_predict(x: np.ndarray, P: np.ndarray, F: np.ndarray, Q: np.ndarray) -> None:
+    """Time update in place, axis by axis: ``x = F x``, ``P = F P F^T + Q``."""
+    FP = np.empty((3, 3))
+    for a in range(0, 9, 3):
+        x0, x1, x2 = x[a], x[a + 1], x[a + 2]
+        for i in range(3):
+            x[a + i] = F[a + i, a] * x0 + F[a + i, a + 1] * x1 + F[a + i, a + 2] * x2
+        for i in range(3):
+            for j in range(3):
+                FP[i, j] = (F[a + i, a] * P[a, a + j] + F[a + i, a + 1] * P[a + 1, a + j]
+                            + F[a + i, a + 2] * P[a + 2, a + j])  # fmt: skip
+        for i in range(3):
+            for j in range(3):
+                P[a + i, a + j] = (FP[i, 0] * F[a + j, a] + FP[i, 1] * F[a + j, a + 1]
+                                   + FP[i, 2] * F[a + j, a + 2] + Q[a + i, a + j])  # fmt: skip
 
 
 @njit
-def kf_update(
-    x: np.ndarray, P: np.ndarray, y: np.ndarray, H: np.ndarray, R: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, float]:
-    """Measurement update with ``y`` (3,); returns x, P and the normalised innovation squared."""
-    nu = y - H @ x
-    S = H @ P @ H.T + R
-    S_inv = np.linalg.inv(S)
-    K = P @ H.T @ S_inv
-    IKH = np.eye(x.shape[0]) - K @ H
-    P_new = IKH @ P @ IKH.T + K @ R @ K.T  # Joseph form
-    P_new = 0.5 * (P_new + P_new.T)
-    return x + K @ nu, P_new, float(nu @ S_inv @ nu)
+def kf_update(x: np.ndarray, P: np.ndarray, y: np.ndarray, R: np.ndarray) -> float:
+    """Measurement update in place with the measured position ``y`` (3,) (H of eq 21), axis by
+    axis; returns the normalised innovation squared. Joseph form, then exact symmetry."""
+    nis = 0.0
+    A = np.empty((3, 3))
+    for k in range(3):
+        a, r = 3 * k, R[k, k]
+        s = P[a, a] + r  # S = H P H^T + R
+        nu = y[k] - x[a]
+        g = (P[a, a] / s, P[a + 1, a] / s, P[a + 2, a] / s)  # K = P H^T S^-1
+        for i in range(3):
+            x[a + i] += g[i] * nu
+        # Joseph form (I - K H) P (I - K H)^T + K R K^T; (I - K H) P = P - K P[0, :]
+        for i in range(3):
+            for j in range(3):
+                A[i, j] = P[a + i, a + j] - g[i] * P[a, a + j]
+        for i in range(3):
+            for j in range(3):
+                P[a + i, a + j] = A[i, j] - A[i, 0] * g[j] + g[i] * r * g[j]
+        for i in range(3):
+            for j in range(i + 1, 3):
+                P[a + i, a + j] = P[a + j, a + i] = 0.5 * (P[a + i, a + j] + P[a + j, a + i])
+        nis += nu * nu / s
+    return nis
 
 
 @njit

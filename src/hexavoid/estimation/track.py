@@ -16,7 +16,6 @@ import numpy as np
 from hexavoid.estimation.kalman import (
     kf_predict,
     kf_update,
-    measurement_matrix,
     transition_matrix,
     virtual_measurement,
 )
@@ -36,7 +35,7 @@ def new_meta() -> np.ndarray:
 @njit
 def track_step(
     x: np.ndarray, P: np.ndarray, meta: np.ndarray, centre_ned: np.ndarray, seen: bool,
-    radius_m: float, F: np.ndarray, H: np.ndarray, Q: np.ndarray, R: np.ndarray,
+    radius_m: float, F: np.ndarray, Q: np.ndarray, R: np.ndarray,
     period_s: float, init_at_first: bool, update_at_first: bool,
 ) -> None:  # fmt: skip
     """Advance the track one frame in place; ``centre_ned`` counts only when ``seen``."""
@@ -53,13 +52,11 @@ def track_step(
         meta[M_FRAMES] += 1.0
     if seen:
         meta[M_RADIUS] = max(meta[M_RADIUS], radius_m)
-        y = centre_ned.copy()
+        y = centre_ned
     else:
         y = virtual_measurement(x, period_s)
-    x_prior, P_prior = kf_predict(x, P, F, Q)
-    x_new, P_new, _ = kf_update(x_prior, P_prior, y, H, R)
-    x[:] = x_new
-    P[:, :] = P_new
+    kf_predict(x, P, F, Q)
+    kf_update(x, P, y, R)
 
 
 @njit
@@ -75,7 +72,6 @@ class Track:
         self.params = ep
         self.period_s = period_s
         self.F = transition_matrix(period_s, exact_transition)
-        self.H = measurement_matrix()
         self.Q = np.diag(ep.q_diag)
         self.R = np.diag(ep.r_diag_m2)
         self.x = np.array(ep.x0, dtype=float)
@@ -99,6 +95,6 @@ class Track:
         """Advance one frame with the measured centre (None when nothing is seen)."""
         seen = centre_ned is not None
         c = np.asarray(centre_ned, dtype=float) if seen else np.zeros(3)
-        track_step(self.x, self.P, self.meta, c, seen, radius_m, self.F, self.H, self.Q, self.R,
+        track_step(self.x, self.P, self.meta, c, seen, radius_m, self.F, self.Q, self.R,
                    self.period_s, self.params.init == "first_measurement",
                    self.params.update_on_first_detection)  # fmt: skip

@@ -94,14 +94,14 @@ def frame_step(
 ) -> tuple[int, bool, np.ndarray, int, np.ndarray, float]:  # fmt: skip
     """One LiDAR frame: sense, bound, estimate, decide. Returns the number of points seen,
     whether any was, the measured centre, the guidance mode, r_cmd_ned and psi_cmd."""
-    xh, P, meta, F, H, Q, R, period_s, init_first, update_first, delay = track
+    xh, P, meta, F, Q, R, period_s, init_first, update_first, delay = track
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
     pts = _sense(x, f, surfaces, centres, radii, lid)
     seen = pts.shape[0] > 0
     centre, radius = np.zeros(3), 0.0
     if seen:
         centre, radius = bounding_sphere(pts, enclose)
-    track_step(xh, P, meta, centre, seen, radius, F, H, Q, R, period_s, init_first,
+    track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first,
                update_first)  # fmt: skip
     mode, r_cmd, psi_cmd = guidance_step(
         algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
@@ -119,7 +119,7 @@ def run_frames(
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
-    ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, H, Q, R, period_s,
+    ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, Q, R, period_s,
     init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
     safety_margin_m, hold_s, memory); ``stop`` = (stop_at_goal, tolerance_m, speed_mps).
     """
@@ -160,7 +160,7 @@ def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) ->
     """The ``track`` tuple of :func:`frame_step`: a fresh filter of Table 1's settings."""
     tr = Track(ep, period_s, exact_transition)
     init_at_first = ep.init == "first_measurement"
-    return (tr.x, tr.P, tr.meta, tr.F, tr.H, tr.Q, tr.R, period_s, init_at_first,
+    return (tr.x, tr.P, tr.meta, tr.F, tr.Q, tr.R, period_s, init_at_first,
             ep.update_on_first_detection, ep.delay_steps)  # fmt: skip
 
 
