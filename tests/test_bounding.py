@@ -18,6 +18,7 @@ from hexavoid.perception.bounding import (
     bounding_sphere,
     farthest_pair,
     farthest_pair_brute,
+    farthest_pair_work,
 )
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.world.obstacles import sphere_surface_points
@@ -105,7 +106,7 @@ def test_farthest_pair_indices_are_distinct_for_coincident_points() -> None:
 def test_bounding_sphere_eqs_17_18_on_a_known_pair() -> None:
     P = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [1.0, 0.5, 0.0], [0.5, -0.2, 0.3]])
     for mode in (ENCLOSE_FARTHEST_PAIR, ENCLOSE_ALL):
-        centre, radius = bounding_sphere(P, mode)
+        centre, radius = bounding_sphere(P, mode, farthest_pair_work(P.shape[0]))
         np.testing.assert_array_equal(centre, [1.0, 0.0, 0.0])  # eq 17: the midpoint
         assert radius == 1.0  # eq 18: half the distance; every other point is inside
 
@@ -115,11 +116,11 @@ def test_farthest_pair_sphere_can_miss_points() -> None:
     |AC| = |BC| = sqrt(1 + 1.7^2) = 1.97), its sphere is the unit sphere about the origin,
     and C lies 1.7 from the centre, outside it. ENCLOSE_ALL grows the radius to 1.7."""
     P = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.7, 0.0]])
-    centre, radius = bounding_sphere(P, ENCLOSE_FARTHEST_PAIR)
+    centre, radius = bounding_sphere(P, ENCLOSE_FARTHEST_PAIR, farthest_pair_work(P.shape[0]))
     np.testing.assert_array_equal(centre, 0.0)
     assert radius == 1.0
     assert np.linalg.norm(P[2] - centre) > radius  # C is outside
-    centre_all, radius_all = bounding_sphere(P, ENCLOSE_ALL)
+    centre_all, radius_all = bounding_sphere(P, ENCLOSE_ALL, farthest_pair_work(P.shape[0]))
     np.testing.assert_array_equal(centre_all, centre)  # same centre, larger radius
     assert radius_all == pytest.approx(1.7, rel=1e-15)
 
@@ -131,8 +132,8 @@ def test_farthest_pair_sphere_can_miss_points() -> None:
     )
 )
 def test_enclose_all_contains_every_point_within_the_jung_like_bound(P: np.ndarray) -> None:
-    c_pair, r_pair = bounding_sphere(P, ENCLOSE_FARTHEST_PAIR)
-    c_all, r_all = bounding_sphere(P, ENCLOSE_ALL)
+    c_pair, r_pair = bounding_sphere(P, ENCLOSE_FARTHEST_PAIR, farthest_pair_work(P.shape[0]))
+    c_all, r_all = bounding_sphere(P, ENCLOSE_ALL, farthest_pair_work(P.shape[0]))
     np.testing.assert_array_equal(c_all, c_pair)
     dist = np.linalg.norm(P - c_all, axis=1)
     assert np.all(dist <= r_all * (1 + 1e-12) + 1e-300)

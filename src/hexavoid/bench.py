@@ -27,7 +27,7 @@ from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
 from hexavoid.sensing.lidar import pack_lidar
-from hexavoid.sim.loop import frame_step, guidance_state, simulate, track_state
+from hexavoid.sim.loop import frame_step, frame_work, guidance_state, simulate, track_state
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
@@ -96,11 +96,12 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     track = track_state(EstimatorParams(), lp.period_s, gp.exact_transition)
     guidance = guidance_state(gp, np.zeros(3), 0.0)
     radii = np.array([1.0])
+    work = frame_work((surface,))
     out = np.empty(frames)
     for f in range(frames):
         t0 = time.perf_counter()
         frame_step(x, v_ned, f, f * lp.period_s, lid, (surface,), centres, radii,
-                   ENCLOSE_FARTHEST_PAIR, track, guidance)  # fmt: skip
+                   ENCLOSE_FARTHEST_PAIR, track, guidance, work)  # fmt: skip
         out[f] = time.perf_counter() - t0
     return out
 

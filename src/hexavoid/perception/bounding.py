@@ -11,24 +11,30 @@ import math
 import numpy as np
 
 from hexavoid.jit import njit
-from hexavoid.perception.farthest_pair import farthest_pair, farthest_pair_brute
+from hexavoid.perception.farthest_pair import (
+    farthest_pair,
+    farthest_pair_brute,
+    farthest_pair_in,
+    farthest_pair_work,
+)
 
-__all__ = ["farthest_pair", "farthest_pair_brute", "bounding_sphere", "ENCLOSE_FARTHEST_PAIR",
-           "ENCLOSE_ALL"]  # fmt: skip
+__all__ = ["farthest_pair", "farthest_pair_brute", "farthest_pair_work", "bounding_sphere",
+           "ENCLOSE_FARTHEST_PAIR", "ENCLOSE_ALL"]  # fmt: skip
 
 ENCLOSE_FARTHEST_PAIR = 0  # eq 18 as written: radius d/2 about the midpoint
 ENCLOSE_ALL = 1  # OPEN-POINTS 19: grow the radius until every visible point is inside
 
 
 @njit
-def bounding_sphere(P: np.ndarray, mode: int) -> tuple[np.ndarray, float]:
-    """Centre [m] and radius [m] of the bounding sphere of ``P`` (n >= 1, 3), before d_sm.
+def bounding_sphere(P: np.ndarray, mode: int, work: tuple) -> tuple[np.ndarray, float]:
+    """Centre [m] and radius [m] of the bounding sphere of ``P`` (n >= 1, 3), before d_sm;
+    ``work`` is :func:`farthest_pair_work` of at least n points.
 
     eq 17: centre = (r_o1 + r_o2) / 2;  eq 18: radius = |r_o1 - r_o2| / 2
     (``ENCLOSE_FARTHEST_PAIR``). ``ENCLOSE_ALL`` keeps the centre and grows the radius to reach
     every point (OPEN-POINTS 19).
     """
-    i, j, d2 = farthest_pair(P)
+    i, j, d2 = farthest_pair_in(P, work)
     centre = 0.5 * (P[i] + P[j])
     radius = 0.5 * math.sqrt(d2)
     if mode == ENCLOSE_ALL:

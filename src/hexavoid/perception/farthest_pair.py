@@ -22,7 +22,7 @@ import numpy as np
 
 from hexavoid.jit import njit
 
-__all__ = ["farthest_pair", "farthest_pair_brute"]
+__all__ = ["farthest_pair", "farthest_pair_in", "farthest_pair_work", "farthest_pair_brute"]
 
 _BRUTE_MAX_N = 96  # up to this size every pair is checked
 _PER_CELL = 2.0  # mean points per direction cell
@@ -175,6 +175,26 @@ def _general_window(w: np.ndarray, ch: float, N: int, spans: np.ndarray) -> int:
 
 
 @njit
+def _cells_per_face_side(n: int) -> int:
+    """N of the cube map for ``n`` bucketed points: about ``_PER_CELL`` points a cell."""
+    return max(1, int(math.sqrt(n / (6.0 * _PER_CELL))))
+
+
+@njit
+def farthest_pair_work(n: int) -> tuple:
+    """Scratch space of :func:`farthest_pair_in` for clouds of up to ``n`` points; a loop that
+    bounds a cloud every frame allocates it once. Rows: per point r, cell, index and
+    [x, y, z, r]; per cell its offset, max r, crowd row, fill, box and the lists of cells."""
+    ncell = 6 * _cells_per_face_side(n) ** 2
+    return (
+        np.empty(n), np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
+        np.empty((n, 4)), np.empty(ncell + 1, dtype=np.int32), np.empty(ncell),
+        np.empty(ncell, dtype=np.int32), np.empty(ncell, dtype=np.int32),
+        np.empty((ncell, 6)), np.empty(ncell, dtype=np.int32), np.empty(ncell, dtype=np.int32),
+    )  # fmt: skip
+
+
+@njit
 def _bucket(
     P: np.ndarray,
     r: np.ndarray,
@@ -182,19 +202,22 @@ def _bucket(
     rmax: float,
     thr: float,
     N: int,
+    work: tuple,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Counting sort, by the cube-map cell of the direction from ``c``, of the points that can
-    be farther than ``sqrt(thr)`` from another (``r + rmax > sqrt(thr)``).
+    be farther than ``sqrt(thr)`` from another (``r + rmax > sqrt(thr)``), in ``work``.
 
     Returns the cell offsets (6 N^2 + 1), the original index of each sorted row, the rows
     [x, y, z, r], each cell's max r, the boxes [min xyz, max xyz] of crowded cells (row
     ``crowd[cell]``) and the occupied cells. Cell of (face, iu, iv): (face N + iu) N + iv.
     """
     ncell = 6 * N * N
-    cell = np.full(P.shape[0], -1, dtype=np.int32)
-    start = np.zeros(ncell + 1, dtype=np.int32)
-    rmax_c = np.zeros(ncell)
+    cell, index_w, X_w = work[1][: P.shape[0]], work[2], work[3]
+    start, rmax_c, crowd, fill = work[4][: ncell + 1], work[5][:ncell], work[6][:ncell], work[7]
+    start[:] = 0
+    rmax_c[:] = 0.0
     for i in range(P.shape[0]):
+        cell[i] = -1
         s = r[i] + rmax
         if s * s > thr:
             cc = 0
@@ -204,28 +227,28 @@ def _bucket(
             cell[i] = cc
             start[cc + 1] += 1
             rmax_c[cc] = max(rmax_c[cc], r[i])
-    crowd = np.full(ncell, -1, dtype=np.int32)
     n_crowd = n_occ = 0
     for cc in range(ncell):
         size = start[cc + 1]
         start[cc + 1] += start[cc]
+        fill[cc] = start[cc]
         if size > 0:
             n_occ += 1
+        crowd[cc] = -1
         if size > _CROWDED:
             crowd[cc] = n_crowd
             n_crowd += 1
-    fill = start[:-1].copy()
-    index = np.empty(start[ncell], dtype=np.int32)
+    index = index_w[: start[ncell]]
     for i in range(P.shape[0]):
         if cell[i] >= 0:
             index[fill[cell[i]]] = i
             fill[cell[i]] += 1
-    X = np.empty((index.shape[0], 4))
+    X = X_w[: index.shape[0]]
     for t in range(index.shape[0]):
         i = index[t]
         X[t, 0], X[t, 1], X[t, 2], X[t, 3] = P[i, 0], P[i, 1], P[i, 2], r[i]
-    box = np.empty((n_crowd, 6))
-    occ = np.empty(n_occ, dtype=np.int32)
+    box = work[8][:n_crowd]
+    occ = work[9][:n_occ]
     n_occ = 0
     for cc in range(ncell):
         if start[cc + 1] > start[cc]:
@@ -234,8 +257,10 @@ def _bucket(
         b = crowd[cc]
         if b >= 0:
             for k in range(3):
-                box[b, k] = X[start[cc] : start[cc + 1], k].min()
-                box[b, 3 + k] = X[start[cc] : start[cc + 1], k].max()
+                lo, hi = math.inf, -math.inf
+                for q in range(start[cc], start[cc + 1]):
+                    lo, hi = min(lo, X[q, k]), max(hi, X[q, k])
+                box[b, k], box[b, 3 + k] = lo, hi
     return start, index, X, rmax_c, crowd, box, occ
 
 
@@ -248,6 +273,13 @@ def _slack_thr(best: float, rmax: float) -> float:
 def farthest_pair(P: np.ndarray) -> tuple[int, int, float]:
     """Exact farthest pair of the finite points ``P`` (n, 3): indices ``i < j`` and squared
     distance. Same distance as :func:`farthest_pair_brute` (ties may pick another pair)."""
+    return farthest_pair_in(P, farthest_pair_work(P.shape[0]))
+
+
+@njit
+def farthest_pair_in(P: np.ndarray, work: tuple) -> tuple[int, int, float]:
+    """:func:`farthest_pair` in the scratch space ``work`` of :func:`farthest_pair_work` (made
+    for at least ``P.shape[0]`` points)."""
     n = P.shape[0]
     if n <= _BRUTE_MAX_N:
         return farthest_pair_brute(P)
@@ -255,7 +287,7 @@ def farthest_pair(P: np.ndarray) -> tuple[int, int, float]:
     if best == 0.0:  # every point is the same
         return 0, 1, 0.0
     c = _centre(P, bi, bj, best)
-    r = np.empty(n)
+    r = work[0][:n]
     rmax = 0.0
     for i in range(n):
         x, y, z = P[i, 0] - c[0], P[i, 1] - c[1], P[i, 2] - c[2]
@@ -268,11 +300,11 @@ def farthest_pair(P: np.ndarray) -> tuple[int, int, float]:
         s = r[i] + rmax
         if s * s > thr:
             n_keep += 1
-    N = max(1, int(math.sqrt(n_keep / (6.0 * _PER_CELL))))
-    start, index, X, rmax_c, crowd, box, occ = _bucket(P, r, c, rmax, thr, N)
+    N = _cells_per_face_side(n_keep)
+    start, index, X, rmax_c, crowd, box, occ = _bucket(P, r, c, rmax, thr, N, work)
     neg_from = 3 * N * N  # the first cell of the - faces
     spans = np.empty((6, 5), dtype=np.int64)
-    cand = np.empty(occ.shape[0], dtype=np.int32)
+    cand = work[10]
     w = np.empty(3)
     for t in range(X.shape[0]):
         xp, yp, zp, rp = X[t, 0], X[t, 1], X[t, 2], X[t, 3]

@@ -14,7 +14,8 @@ from hexavoid.frames import C_bn
 from hexavoid.jit import njit
 from hexavoid.params import LidarParams
 
-__all__ = ["pack_lidar", "visible_points", "visible_points_of", "could_see_sphere"]
+__all__ = ["pack_lidar", "visible_points", "visible_points_of", "visible_points_into",
+           "could_see_sphere"]  # fmt: skip
 
 L_RANGE, L_TAN_H, L_TAN_V = 0, 1, 2
 
@@ -40,34 +41,37 @@ def visible_points(points_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray) -
 def visible_points_of(
     cloud: np.ndarray, origin_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray
 ) -> np.ndarray:
-    """The points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid, without building the
-    shifted cloud first (an obstacle's surface about its centre, and the centre)."""
+    """The points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid (a new array)."""
+    out = np.empty(cloud.shape)
+    return out[: visible_points_into(cloud, origin_ned, x_uav, lid, out)]
+
+
+@njit
+def visible_points_into(
+    cloud: np.ndarray, origin_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray,
+    out: np.ndarray,
+) -> int:  # fmt: skip
+    """Write the points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid to the first
+    rows of ``out`` (at least as many rows as ``cloud``), in order; returns their number. The
+    shifted cloud is never built (an obstacle's surface about its centre, and the centre)."""
     C = C_bn(x_uav[6], x_uav[7], x_uav[8])
-    n = cloud.shape[0]
-    keep = np.empty(n, dtype=np.bool_)
-    count = 0
+    rng, tan_h, tan_v = lid[L_RANGE], lid[L_TAN_H], lid[L_TAN_V]
     ox, oy, oz = origin_ned[0] - x_uav[0], origin_ned[1] - x_uav[1], origin_ned[2] - x_uav[2]
-    for i in range(n):
+    count = 0
+    for i in range(cloud.shape[0]):
         dx = cloud[i, 0] + ox
         dy = cloud[i, 1] + oy
         dz = cloud[i, 2] + oz
         xb = C[0, 0] * dx + C[0, 1] * dy + C[0, 2] * dz
-        ok = xb > 0.0 and xb <= lid[L_RANGE]
-        if ok:
-            yb = C[1, 0] * dx + C[1, 1] * dy + C[1, 2] * dz
-            zb = C[2, 0] * dx + C[2, 1] * dy + C[2, 2] * dz
-            ok = abs(yb) <= xb * lid[L_TAN_H] and abs(zb) <= xb * lid[L_TAN_V]
-        keep[i] = ok
+        yb = C[1, 0] * dx + C[1, 1] * dy + C[1, 2] * dz
+        zb = C[2, 0] * dx + C[2, 1] * dy + C[2, 2] * dz
+        ok = (xb > 0.0) & (xb <= rng) & (abs(yb) <= xb * tan_h) & (abs(zb) <= xb * tan_v)
+        # written every time, kept only when inside: no branch in the loop
+        out[count, 0] = cloud[i, 0] + origin_ned[0]
+        out[count, 1] = cloud[i, 1] + origin_ned[1]
+        out[count, 2] = cloud[i, 2] + origin_ned[2]
         count += ok
-    out = np.empty((count, 3))
-    j = 0
-    for i in range(n):
-        if keep[i]:
-            out[j, 0] = cloud[i, 0] + origin_ned[0]
-            out[j, 1] = cloud[i, 1] + origin_ned[1]
-            out[j, 2] = cloud[i, 2] + origin_ned[2]
-            j += 1
-    return out
+    return count
 
 
 @njit

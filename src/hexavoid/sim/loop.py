@@ -18,8 +18,13 @@ from hexavoid.guidance.command import AVOID, algorithm_code, guidance_step, new_
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
 from hexavoid.jit import njit
 from hexavoid.params import EstimatorParams
-from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, bounding_sphere
-from hexavoid.sensing.lidar import could_see_sphere, pack_lidar, visible_points_of
+from hexavoid.perception.bounding import (
+    ENCLOSE_ALL,
+    ENCLOSE_FARTHEST_PAIR,
+    bounding_sphere,
+    farthest_pair_work,
+)
+from hexavoid.sensing.lidar import could_see_sphere, pack_lidar, visible_points_into
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.result import ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
@@ -34,6 +39,7 @@ __all__ = [
     "build_obstacles",
     "run_frames",
     "frame_step",
+    "frame_work",
     "track_state",
     "guidance_state",
 ]
@@ -54,23 +60,23 @@ def build_obstacles(sc: Scenario) -> list[Obstacle]:
     ]
 
 
+def frame_work(surfaces: tuple) -> tuple:
+    """The scratch space of :func:`frame_step`, allocated once a run: room for every surface
+    point at once, and the farthest-pair search's arrays for as many points."""
+    n = max(1, sum(s.shape[0] for s in surfaces))
+    return np.empty((n, 3)), farthest_pair_work(n)
+
+
 @njit
 def _sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
-           lid: np.ndarray) -> np.ndarray:  # fmt: skip
-    """All points the LiDAR returns in frame ``f`` (n, 3); spheres out of reach are skipped."""
+           lid: np.ndarray, buf: np.ndarray) -> np.ndarray:  # fmt: skip
+    """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf``; spheres out of
+    reach are skipped."""
     total = 0
-    clouds = []
     for i in range(radii.shape[0]):
         if could_see_sphere(centres[i, f], radii[i], x, lid):
-            cloud = visible_points_of(surfaces[i], centres[i, f], x, lid)
-            clouds.append(cloud)
-            total += cloud.shape[0]
-    pts = np.empty((total, 3))
-    j = 0
-    for cloud in clouds:
-        pts[j : j + cloud.shape[0]] = cloud
-        j += cloud.shape[0]
-    return pts
+            total += visible_points_into(surfaces[i], centres[i, f], x, lid, buf[total:])
+    return buf[:total]
 
 
 @njit
@@ -90,17 +96,18 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
 def frame_step(
     x: np.ndarray, v_ned: np.ndarray, f: int, t_s: float, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray,
-    radii: np.ndarray, enclose: int, track: tuple, guidance: tuple,
+    radii: np.ndarray, enclose: int, track: tuple, guidance: tuple, work: tuple,
 ) -> tuple[int, bool, np.ndarray, int, np.ndarray, float]:  # fmt: skip
     """One LiDAR frame: sense, bound, estimate, decide. Returns the number of points seen,
-    whether any was, the measured centre, the guidance mode, r_cmd_ned and psi_cmd."""
+    whether any was, the measured centre, the guidance mode, r_cmd_ned and psi_cmd.
+    ``work`` is :func:`frame_work` of ``surfaces``."""
     xh, P, meta, F, Q, R, period_s, init_first, update_first, delay = track
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
-    pts = _sense(x, f, surfaces, centres, radii, lid)
+    pts = _sense(x, f, surfaces, centres, radii, lid, work[0])
     seen = pts.shape[0] > 0
     centre, radius = np.zeros(3), 0.0
     if seen:
-        centre, radius = bounding_sphere(pts, enclose)
+        centre, radius = bounding_sphere(pts, enclose, work[1])
     track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first,
                update_first)  # fmt: skip
     mode, r_cmd, psi_cmd = guidance_step(
@@ -115,7 +122,7 @@ def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
     track: tuple, guidance: tuple, stop: tuple,
-    states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray,
+    states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray, work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
@@ -131,7 +138,7 @@ def run_frames(
         t_s = k0 * dt
         v_ned = velocity_ned(x)
         n_seen, seen, centre, mode, r_cmd, psi_cmd = frame_step(
-            x, v_ned, f, t_s, lid, surfaces, centres, radii, enclose, track, guidance
+            x, v_ned, f, t_s, lid, surfaces, centres, radii, enclose, track, guidance, work
         )
         row = frames[f]
         row[0:3], row[3] = r_cmd, psi_cmd
@@ -193,17 +200,18 @@ def simulate(sc: Scenario) -> SimResult:
     states = np.full((n_total, N_STATE), np.nan)
     wrenches = np.full((n_total, 4), np.nan)
     frames = np.full((n_frames, FRAME_COLUMNS), np.nan)
+    surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
     status, k_end = run_frames(
         x, spf, dt,
         (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
          allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle)),
-        pack_lidar(sc.lidar), tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),),
+        pack_lidar(sc.lidar), surfaces,
         centres, velocities, np.array([ob.radius_m for ob in obstacles]),
         ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR,
         track_state(ep, sc.lidar.period_s, gp.exact_transition),
         guidance_state(gp, goal, x[8]),
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
-        states, wrenches, frames,
+        states, wrenches, frames, frame_work(surfaces),
     )  # fmt: skip
     exit_status = (ExitStatus.TIME_LIMIT, ExitStatus.GOAL_REACHED, ExitStatus.DIVERGED)[status]
     if exit_status is ExitStatus.DIVERGED:
