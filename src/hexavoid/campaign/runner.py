@@ -47,10 +47,11 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Exec
     """The executor and its number of parallel slots."""
     if scheduler is None:
         n = workers or default_workers()
-        # workers fork from a clean server process that has imported the batch code once
-        # (no fork of this process, which may run threads; no import per worker)
+        # workers fork from a clean server process that has imported the batch code and loaded
+        # the compiled kernels once (no fork of this process, which may run threads; no
+        # import or cache load per worker)
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["hexavoid.campaign.batch"])
+        ctx.set_forkserver_preload(["hexavoid.campaign.preload"])
         with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
             yield pool, n
         return
@@ -64,6 +65,7 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Exec
         slots = sum(client.nthreads().values())
         if slots == 0:
             raise UserError(f"--scheduler {scheduler}: the cluster has no workers")
+        warm_up()  # fills the on-disk cache that workers on this machine then load
         yield client.get_executor(pure=False), slots
 
 
@@ -130,7 +132,6 @@ def run_campaign(
     n_resumed = n - int(missing.size)
     if missing.size:
         with _executor(workers, scheduler) as (executor, slots):
-            warm_up()  # a process pool starts its workers at the first task, after this
             with Progress(spec.name, n, n_resumed, enabled=progress) as bar:
                 _execute(spec, seed, missing, store, executor, slots, batch_size, bar)
     table = store.read(SUMMARY_COLUMNS, n)

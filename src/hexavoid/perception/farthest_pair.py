@@ -27,7 +27,7 @@ __all__ = ["farthest_pair", "farthest_pair_in", "farthest_pair_work", "farthest_
 _BRUTE_MAX_N = 96  # up to this size every pair is checked
 _PER_CELL = 2.0  # mean points per direction cell
 _CROWDED = 8  # cells with more points also get an exact box test (cheap exact ties)
-_FIT_SAMPLES = 1024  # points that choose the centre (any centre is exact; a good one is fast)
+_FIT_SAMPLES = 256  # points that choose the centre (any centre is exact; a good one is fast)
 _REL_SLACK = 1e-9  # windows hold every q with |p - q|^2 > best - slack: far above rounding
 _FACE_MIN = 1.0 / math.sqrt(3.0) - 1e-9  # |d_k| of a direction on face k is at least 1/sqrt 3
 
