@@ -6,7 +6,7 @@ import numpy as np
 
 from hexavoid.jit import njit
 from hexavoid.sim.result import TRACE_COLUMNS
-from hexavoid.vehicle.dynamics import velocity_ned
+from hexavoid.vehicle.dynamics import velocity_ned_into
 from hexavoid.world.obstacles import Obstacle
 
 __all__ = ["assemble_trace", "FRAME_COLUMNS"]
@@ -20,7 +20,7 @@ FRAME_COLUMNS = 19
 def _velocities_ned(states: np.ndarray) -> np.ndarray:
     out = np.empty((states.shape[0], 3))
     for k in range(states.shape[0]):
-        out[k] = velocity_ned(states[k])
+        velocity_ned_into(states[k], out[k])
     return out
 
 

@@ -22,6 +22,7 @@ __all__ = [
     "rk4_step",
     "rk4_into",
     "velocity_ned",
+    "velocity_ned_into",
 ]
 
 N_STATE = 12
@@ -98,14 +99,18 @@ def rk4_step(x: np.ndarray, u: np.ndarray, veh: np.ndarray, dt: float) -> np.nda
 
 
 @njit
-def velocity_ned(x: np.ndarray) -> np.ndarray:
-    """Velocity in NED [m/s] of state ``x`` (eq 1)."""
+def velocity_ned_into(x: np.ndarray, out: np.ndarray) -> None:
+    """Velocity in NED [m/s] of state ``x`` (eq 1), written into ``out`` (3,)."""
     c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(x[6], x[7], x[8])
     ub, vb, wb = x[3], x[4], x[5]
-    return np.array(
-        [
-            c00 * ub + c10 * vb + c20 * wb,
-            c01 * ub + c11 * vb + c21 * wb,
-            c02 * ub + c12 * vb + c22 * wb,
-        ]
-    )
+    out[0] = c00 * ub + c10 * vb + c20 * wb
+    out[1] = c01 * ub + c11 * vb + c21 * wb
+    out[2] = c02 * ub + c12 * vb + c22 * wb
+
+
+@njit
+def velocity_ned(x: np.ndarray) -> np.ndarray:
+    """Velocity in NED [m/s] of state ``x`` (eq 1)."""
+    out = np.empty(3)
+    velocity_ned_into(x, out)
+    return out

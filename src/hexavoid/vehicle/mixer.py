@@ -7,6 +7,7 @@ A wrench is realised by the pseudo-inverse of the 4x6 matrix, rotors that would 
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -32,7 +33,13 @@ def allocation_matrix(vp: VehicleParams) -> np.ndarray:
 
 
 def allocation_pinv(vp: VehicleParams) -> np.ndarray:
-    """Minimum-norm right inverse (6x4) of eq 6's matrix (rank 4)."""
+    """Minimum-norm right inverse (6x4) of eq 6's matrix (rank 4), a new array."""
+    return _pinv_of(vp).copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _pinv_of(vp: VehicleParams) -> np.ndarray:
+    """One SVD per vehicle (campaigns fly thousands of runs of one vehicle)."""
     return np.linalg.pinv(allocation_matrix(vp))
 
 
