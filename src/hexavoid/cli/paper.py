@@ -14,6 +14,7 @@ from hexavoid.report import (
     sim2_section,
     sim3_section,
 )
+from hexavoid.report.sensitivity import sensitivity, sensitivity_section
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.output import prepare_out_dir, write_run
 from hexavoid.sim.result import SimResult
@@ -53,6 +54,16 @@ ABLATIONS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("sim2", "eq 20 as printed, without dt^2/2 (OPEN-POINTS 11)",
      ("guidance.exact_transition=false",)),
 )  # fmt: skip
+
+
+# Runs repeated with the obstacle's start moved by nanometres (hexavoid.report.sensitivity).
+SENSITIVITY: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("sim1", ()),
+    ("sim1", ("guidance.avoid_hold_s=1.0",)),
+    ("sim2", ()),
+    ("sim2", ("guidance.algorithm=baseline",)),
+    ("sim2", ("guidance.speed_limit_mps=3.5",)),
+)
 
 
 def _run(name: str, sets: tuple[str, ...], out: Path, plots: bool) -> SimResult:
@@ -140,10 +151,12 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
                      f"{folder}/figures/min_separation.png"),
                 ]  # fmt: skip
     range_m = load_scenario("sim2").lidar.range_m
+    spread = [sensitivity(name, sets) for name, sets in SENSITIVITY]
     sections = [
         sim1_section(sim1),
         sim2_section(sim2["proposed"], sim2["baseline"], sim2["none"], range_m),
         filter_section(load_scenario("sim1")),
+        sensitivity_section(spread),
         sim3_section(campaigns),
         ablation_section(ablations),
     ]

@@ -77,7 +77,8 @@ def sim1_section(r: SimResult) -> str:
             "2.9353 m at 6.98 s",
             f"{fmt(s['min_separation_m'], 'm', 4)} at {fmt(s['min_separation_time_s'])}",
             "the UAV never builds up a sustained sideways offset: each avoidance frame is undone "
-            "by the goal command of the next",
+            "by the goal command of the next; which frames avoid depends on rounding, so this "
+            "minimum is one draw from a wide spread (see 'How precise is one run's number?')",
         ),
         (
             "E: goal reached again",
