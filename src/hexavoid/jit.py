@@ -5,6 +5,10 @@ cache, so a second process loads the machine code instead of compiling it. Setti
 environment variable ``NUMBA_DISABLE_JIT=1`` turns every decorated function back into the
 plain Python source it was written as: that is the *reference path*, and the tests check that
 both paths agree.
+
+Compiled code uses numpy's error model: a division by zero gives inf or NaN, as in numpy,
+instead of raising, so that the hot loops carry no zero test before every division; the
+loop's divergence check catches any non-finite state.
 """
 
 from __future__ import annotations
@@ -20,8 +24,9 @@ F = TypeVar("F", bound=Callable[..., object])
 
 
 def njit(fn: F) -> F:
-    """Compile ``fn`` in nopython mode with an on-disk cache (identity when JIT is disabled)."""
-    return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[return-value]
+    """Compile ``fn`` in nopython mode with an on-disk cache and numpy's error model (identity
+    when JIT is disabled)."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[return-value]
 
 
 def jit_enabled() -> bool:
