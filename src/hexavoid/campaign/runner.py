@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import contextlib
 import math
-import multiprocessing
 import os
 import time
 from collections.abc import Iterator
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from pathlib import Path
 from typing import Any
 
@@ -23,13 +22,12 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from hexavoid.campaign.batch import run_batch
+from hexavoid.campaign.pool import local_pool
 from hexavoid.campaign.progress import Progress
 from hexavoid.campaign.spec import CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.campaign.summary import SUMMARY_COLUMNS, summarise
 from hexavoid.errors import UserError
-from hexavoid.sim.warmup import warm_up
 
 __all__ = ["run_campaign", "TARGET_BATCH_S", "default_workers"]
 
@@ -47,15 +45,12 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Exec
     """The executor and its number of parallel slots."""
     if scheduler is None:
         n = workers or default_workers()
-        # workers fork from a clean server process that has imported the batch code and loaded
-        # the compiled kernels once (no fork of this process, which may run threads; no
-        # import or cache load per worker)
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["hexavoid.campaign.preload"])
-        with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+        with local_pool(n) as pool:
             yield pool, n
         return
     from distributed import Client
+
+    from hexavoid.sim.warmup import warm_up
 
     try:
         client = Client(scheduler, timeout="10s", set_as_default=False)
@@ -67,6 +62,14 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Exec
             raise UserError(f"--scheduler {scheduler}: the cluster has no workers")
         warm_up()  # fills the on-disk cache that workers on this machine then load
         yield client.get_executor(pure=False), slots
+
+
+def _run_batch(spec: CampaignSpec, seed: int, indices: list[int]) -> pa.Table:
+    """:func:`hexavoid.campaign.batch.run_batch`, imported where it runs: this process never
+    needs the compiled kernels (a local pool's workers have them from the fork server)."""
+    from hexavoid.campaign.batch import run_batch
+
+    return run_batch(spec, seed, indices)
 
 
 def _execute(
@@ -86,7 +89,7 @@ def _execute(
                     share = math.ceil((missing.size - pos) / slots)
                     size = max(1, min(math.ceil(TARGET_BATCH_S / cost_s), share))
                 chunk = missing[pos : pos + size].tolist()
-                pending[executor.submit(run_batch, spec, seed, chunk)] = len(chunk)
+                pending[executor.submit(_run_batch, spec, seed, chunk)] = len(chunk)
                 pos += len(chunk)
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
