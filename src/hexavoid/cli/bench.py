@@ -9,7 +9,8 @@ import click
 
 __all__ = ["command"]
 
-_GOALS = {"closed_loop": ">= 2000x", "10000": "<= 1 ms", "100000": "<= 5 ms"}
+_GOALS = {"closed_loop": ">= 2000x", "10000": "<= 1 ms", "100000": "<= 5 ms",
+          "mc": "<= 2 s at n=500 on 2 cores, x1.8 from 1 to 2 workers"}  # fmt: skip
 
 
 def _table(r: dict[str, Any]) -> str:
@@ -26,11 +27,10 @@ def _table(r: dict[str, Any]) -> str:
                      f"p99 {lat['p99']:7.3f} ms{goal}")  # fmt: skip
     lines.append(f"  ({r['frame_cloud']})")
     mc = r["campaign"]
-    if mc is None:
-        lines.append("Monte Carlo               not measured: " + r["notes"]["mc500_wall_s"])
-    else:
-        lines.append(f"Monte Carlo {mc['spec']}, n={mc['n']}, {mc['workers']} workers   "
-                     f"{mc['wall_s']:.2f} s wall")  # fmt: skip
+    lines.append(f"Monte Carlo {mc['spec']}, n={mc['n']}, {mc['workers']} workers   "
+                 f"{mc['wall_s']:.2f} s wall (1 worker: "
+                 f"{r['campaign_one_worker_wall_s']:.2f} s, x{r['campaign_speedup']:.2f})   "
+                 f"goal {_GOALS['mc']}")  # fmt: skip
     ref = r["reference_speedup"]
     lines.append(f"compiled vs NUMBA_DISABLE_JIT=1  closed loop {ref['closed_loop']:.0f}x, "
                  f"frames {ref['frames']:.0f}x   ({ref['workload']})")  # fmt: skip
