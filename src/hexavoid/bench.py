@@ -200,9 +200,10 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200,
     """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document)."""
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
-    mc = campaign_wall(n=mc_n)
-    # throughput scaling: the same campaign on one worker (the whole run, start-up included)
-    mc_one = campaign_wall(n=mc_n, workers=1) if mc["workers"] > 1 else mc
+    mc = campaign_wall(n=mc_n)  # from a fresh start: the workers' server starts too
+    # throughput scaling: one worker against all, both on the server the first run started
+    mc_one = campaign_wall(n=mc_n, workers=1)
+    mc_all = campaign_wall(n=mc_n) if mc["workers"] > 1 else mc_one
     rotor = rotorpy_dynamics()
     if rotor is None:
         notes["dynamics_vs_rotorpy"] = "RotorPy not installed (pip install 'hexavoid[bench]')"
@@ -214,8 +215,9 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200,
         "frame_cloud": FRAME_CLOUD,
         "mc500_wall_s": mc["wall_s"],
         "campaign": mc,
-        "campaign_one_worker_wall_s": mc_one["wall_s"],
-        "campaign_speedup": mc_one["wall_s"] / mc["wall_s"],
+        "campaign_scaling": {"one_worker_wall_s": mc_one["wall_s"],
+                             "all_workers_wall_s": mc_all["wall_s"],
+                             "speedup": mc_one["wall_s"] / mc_all["wall_s"]},
         "reference_speedup": reference_speedup(repeats=max(1, repeats // 2)),
         "dynamics_vs_rotorpy": rotor,
         "notes": notes,

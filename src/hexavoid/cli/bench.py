@@ -10,7 +10,7 @@ import click
 __all__ = ["command"]
 
 _GOALS = {"closed_loop": ">= 2000x", "10000": "<= 1 ms", "100000": "<= 5 ms",
-          "mc": "<= 2 s at n=500 on 2 cores, x1.8 from 1 to 2 workers"}  # fmt: skip
+          "mc": "<= 2 s (n=500, 2 cores)", "scaling": "x1.8 from 1 to 2 workers"}  # fmt: skip
 
 
 def _table(r: dict[str, Any]) -> str:
@@ -27,10 +27,14 @@ def _table(r: dict[str, Any]) -> str:
                      f"p99 {lat['p99']:7.3f} ms{goal}")  # fmt: skip
     lines.append(f"  ({r['frame_cloud']})")
     mc = r["campaign"]
-    lines.append(f"Monte Carlo {mc['spec']}, n={mc['n']}, {mc['workers']} workers   "
-                 f"{mc['wall_s']:.2f} s wall (1 worker: "
-                 f"{r['campaign_one_worker_wall_s']:.2f} s, x{r['campaign_speedup']:.2f})   "
-                 f"goal {_GOALS['mc']}")  # fmt: skip
+    lines.append(
+        f"Monte Carlo {mc['spec']}, n={mc['n']}, {mc['workers']} workers   "
+        f"{mc['wall_s']:.2f} s wall from a fresh start   goal {_GOALS['mc']}"
+    )
+    sc = r["campaign_scaling"]
+    lines.append(f"  workers started: 1 worker {sc['one_worker_wall_s']:.2f} s, "
+                 f"{mc['workers']} workers {sc['all_workers_wall_s']:.2f} s, "
+                 f"x{sc['speedup']:.2f}   goal {_GOALS['scaling']}")  # fmt: skip
     ref = r["reference_speedup"]
     lines.append(f"compiled vs NUMBA_DISABLE_JIT=1  closed loop {ref['closed_loop']:.0f}x, "
                  f"frames {ref['frames']:.0f}x   ({ref['workload']})")  # fmt: skip
