@@ -238,15 +238,14 @@ def _bucket(
         if size > _CROWDED:
             crowd[cc] = n_crowd
             n_crowd += 1
-    index = index_w[: start[ncell]]
-    for i in range(P.shape[0]):
-        if cell[i] >= 0:
-            index[fill[cell[i]]] = i
-            fill[cell[i]] += 1
-    X = X_w[: index.shape[0]]
-    for t in range(index.shape[0]):
-        i = index[t]
-        X[t, 0], X[t, 1], X[t, 2], X[t, 3] = P[i, 0], P[i, 1], P[i, 2], r[i]
+    index, X = index_w[: start[ncell]], X_w[: start[ncell]]
+    for i in range(P.shape[0]):  # read in order, write scattered (cheaper than the reverse)
+        cc = cell[i]
+        if cc >= 0:
+            t = fill[cc]
+            fill[cc] += 1
+            index[t] = i
+            X[t, 0], X[t, 1], X[t, 2], X[t, 3] = P[i, 0], P[i, 1], P[i, 2], r[i]
     box = work[8][:n_crowd]
     occ = work[9][:n_occ]
     n_occ = 0
