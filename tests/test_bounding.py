@@ -18,6 +18,7 @@ from hexavoid.perception.bounding import (
     bounding_sphere,
     farthest_pair,
     farthest_pair_brute,
+    farthest_pair_in,
     farthest_pair_work,
 )
 from hexavoid.sensing.lidar import pack_lidar, visible_points
@@ -70,6 +71,16 @@ def test_farthest_pair_equals_brute_force(name: str) -> None:
     P = CLOUDS[name]()
     assert len(P) >= 1
     _check(P)
+
+
+def test_one_scratch_space_serves_a_sequence_of_clouds() -> None:
+    """The loop reuses one farthest_pair_work for every frame: what a larger cloud left in it
+    must not change a later, smaller one's answer."""
+    clouds = {name: make() for name, make in CLOUDS.items()}
+    work = farthest_pair_work(max(len(P) for P in clouds.values()))
+    for name in [*sorted(clouds), *sorted(clouds, reverse=True)]:
+        P = clouds[name]
+        assert farthest_pair_in(P, work)[2] == farthest_pair_brute(P)[2], name
 
 
 def test_farthest_pair_of_a_lidar_view_is_not_trivially_small() -> None:

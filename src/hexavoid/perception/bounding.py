@@ -18,8 +18,8 @@ from hexavoid.perception.farthest_pair import (
     farthest_pair_work,
 )
 
-__all__ = ["farthest_pair", "farthest_pair_brute", "farthest_pair_work", "bounding_sphere",
-           "ENCLOSE_FARTHEST_PAIR", "ENCLOSE_ALL"]  # fmt: skip
+__all__ = ["farthest_pair", "farthest_pair_brute", "farthest_pair_in", "farthest_pair_work",
+           "bounding_sphere", "ENCLOSE_FARTHEST_PAIR", "ENCLOSE_ALL"]  # fmt: skip
 
 ENCLOSE_FARTHEST_PAIR = 0  # eq 18 as written: radius d/2 about the midpoint
 ENCLOSE_ALL = 1  # OPEN-POINTS 19: grow the radius until every visible point is inside
