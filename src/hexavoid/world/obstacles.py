@@ -6,6 +6,7 @@ its density is not given (OPEN-POINTS 8): the spacing is an option, 0.1 m by def
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -15,11 +16,18 @@ __all__ = ["sphere_surface_points", "Obstacle"]
 
 
 def sphere_surface_points(radius_m: float, spacing_m: float) -> np.ndarray:
-    """Points (n, 3) [m] spread evenly over a sphere's surface, about its centre.
+    """Points (n, 3) [m] spread evenly over a sphere's surface, about its centre (a new array).
 
     A Fibonacci lattice with ``n = round(4 pi R^2 / spacing^2)`` points, so neighbours sit
     about ``spacing_m`` apart. Deterministic: the same arguments give the same cloud.
     """
+    return _lattice(radius_m, spacing_m).copy()
+
+
+@functools.lru_cache(maxsize=4)
+def _lattice(radius_m: float, spacing_m: float) -> np.ndarray:
+    """The lattice, built once for the runs of one encounter (a campaign flies each encounter
+    with every algorithm)."""
     if radius_m <= 0 or spacing_m <= 0:
         raise ValueError(f"radius and spacing must be > 0, got {radius_m!r}, {spacing_m!r}")
     n = max(4, round(4.0 * math.pi * radius_m**2 / spacing_m**2))
