@@ -1,7 +1,9 @@
 """Golden summaries of the paper scenarios: any change of behaviour shows up here.
 
 After an intended change, regenerate with ``HEXAVOID_UPDATE_GOLDEN=1 pytest tests/test_golden.py``
-and explain the change in the commit message.
+and explain the change in the commit message. Simulation I's outcome depends on rounding (its
+modes chatter; the report's "How precise is one run's number?"): evaluating the same algebra in
+another order, or on another libm, changes its golden, not only a change of the method.
 """
 
 from __future__ import annotations
