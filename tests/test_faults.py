@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 import numpy as np
+import pytest
 
 from hexavoid.params import LidarParams
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.result import ExitStatus
 from hexavoid.sim.scenario import load_scenario
+from hexavoid.sim.warmup import COLD_NOTICE, notice_if_slow, warm_up
 
 
 def test_unstable_integration_ends_diverged_not_raised() -> None:
@@ -46,3 +51,17 @@ def test_lidar_on_empty_and_nan_clouds_returns_no_points() -> None:
     assert visible_points(cloud, x, lid).shape == (0, 3)
     cloud[0] = [5.0, 0.0, 0.0]  # one real point straight ahead survives among the NaNs
     assert visible_points(cloud, x, lid).tolist() == [[5.0, 0.0, 0.0]]
+
+
+def test_a_slow_block_says_so_once_on_stderr(capfd: pytest.CaptureFixture[str]) -> None:
+    """A first run compiles for half a minute: past the notice time the warm-up says why, once;
+    a block that ends first says nothing, and no timer thread is left either way."""
+    with notice_if_slow(0.01, "still busy"):
+        time.sleep(0.5)
+    assert capfd.readouterr().err.count("still busy") == 1
+    with notice_if_slow(3600.0, "still busy"):
+        pass
+    warm_up()  # warm cache here: well under its 3 s notice time
+    err = capfd.readouterr().err
+    assert "still busy" not in err and COLD_NOTICE not in err
+    assert not any(isinstance(t, threading.Timer) for t in threading.enumerate())

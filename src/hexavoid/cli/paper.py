@@ -19,6 +19,7 @@ from hexavoid.sim.loop import simulate
 from hexavoid.sim.output import prepare_out_dir, write_run
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import load_scenario
+from hexavoid.sim.warmup import warm_up
 
 __all__ = ["command", "ABLATIONS", "CAMPAIGNS"]
 
@@ -104,6 +105,7 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
         raise click.BadParameter(f"must be >= 0, got {n}", param_hint="--n")
     out = prepare_out_dir(out)
     plots = not no_plots
+    warm_up()  # compiled code loaded (or compiled, said on stderr) before the runs
     click.echo("Simulation I and II", err=True)
     sim1 = _run("sim1", (), out / "sim1", plots)
     sim2 = {

@@ -10,6 +10,7 @@ import click
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.output import prepare_out_dir, write_run
 from hexavoid.sim.scenario import load_scenario
+from hexavoid.sim.warmup import warm_up
 
 __all__ = ["command"]
 
@@ -35,6 +36,7 @@ def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bo
     """Run SCENARIO (a TOML file or a built-in name: sim1, sim2)."""
     sc = load_scenario(scenario, list(sets))
     out = prepare_out_dir(out or Path("runs") / sc.name)
+    warm_up()  # compiled code loaded (or compiled, said on stderr) before the run
     result = simulate(sc)
     if result.message:
         click.echo(f"hexavoid: note: {result.message}", err=True)
