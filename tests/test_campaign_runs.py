@@ -91,6 +91,25 @@ def test_another_spec_or_seed_is_refused_unless_forced(spec, tmp_path):
     assert s["n_resumed"] == 0 and s["n_scenarios"] == 1
 
 
+def test_rows_of_other_code_are_not_resumed(spec, tmp_path):
+    """A campaign folder written by other hexavoid code (its manifest's code fingerprint
+    differs) is refused: resuming would mix two versions' rows. The paper's report restarts it."""
+    run_campaign(spec, n=2, seed=SEED, workers=1, out=tmp_path, progress=False)
+    manifest = tmp_path / "manifest.json"
+    held = json.loads(manifest.read_text())
+    assert len(held["code"]) == 64  # a SHA-256 of this installation's sources
+    manifest.write_text(json.dumps({**held, "code": "0" * 64}))
+    with pytest.raises(UserError, match=r"rows written by other hexavoid code.*--force"):
+        run_campaign(spec, n=2, seed=SEED, workers=1, out=tmp_path, progress=False)
+    s = run_campaign(spec, n=2, seed=SEED, workers=1, out=tmp_path, progress=False,
+                     restart_other_code=True)  # fmt: skip
+    assert s["n_resumed"] == 0 and json.loads(manifest.read_text())["code"] == held["code"]
+    other = load_campaign_spec("sim3", [*SETS, "draw.radius_m.high=2.0"])
+    with pytest.raises(UserError, match=r"another campaign"):  # restarts only for other code
+        run_campaign(other, n=1, seed=SEED, workers=1, out=tmp_path, progress=False,
+                     restart_other_code=True)  # fmt: skip
+
+
 def test_runs_that_raise_are_recorded_and_the_campaign_goes_on(tmp_path):
     # a duration of 1e12 s cannot be allocated: every simulation raises MemoryError at once
     spec = load_campaign_spec("sim3", ["base.duration_s=1e12", 'algorithms=["none"]'])

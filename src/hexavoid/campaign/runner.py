@@ -109,7 +109,7 @@ def _execute(
 def run_campaign(
     spec: CampaignSpec | str | Path, *, n: int | None = None, seed: int | None = None,
     workers: int | None = None, scheduler: str | None = None, out: Path, force: bool = False,
-    progress: bool = True, batch_size: int | None = None,
+    progress: bool = True, batch_size: int | None = None, restart_other_code: bool = False,
 ) -> dict[str, Any]:  # fmt: skip
     """Run (or resume) a campaign into the folder ``out``; returns the summary it wrote.
 
@@ -117,7 +117,8 @@ def run_campaign(
     ``seed`` default to the spec's. ``workers``: local processes (default all cores);
     ``scheduler``: the address of a running Dask scheduler to use instead. ``batch_size``:
     scenarios per task (default: sized from the measured cost). Scenarios already in ``out``
-    are kept; ``force`` clears ``out``'s campaign files first.
+    are kept, unless other hexavoid code wrote them (refused, or with ``restart_other_code``
+    cleared); ``force`` clears ``out``'s campaign files first.
     """
     wall0 = time.perf_counter()
     if not isinstance(spec, CampaignSpec):
@@ -130,7 +131,8 @@ def run_campaign(
             raise UserError(f"{flag} {value}: must be an integer >= {low}")
     if workers is not None and scheduler is not None:
         raise UserError("--workers and --scheduler: give one (a cluster brings its own workers)")
-    store = CampaignStore.open(out, spec, seed, force=force)
+    store = CampaignStore.open(out, spec, seed, force=force,
+                               restart_other_code=restart_other_code)  # fmt: skip
     missing = np.setdiff1d(np.arange(n), store.done_indices())
     n_resumed = n - int(missing.size)
     if missing.size:

@@ -9,6 +9,8 @@ a different one on an existing folder is refused unless ``force`` clears the fol
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import os
 import shutil
@@ -28,7 +30,7 @@ from hexavoid.errors import UserError
 from hexavoid.sim.output import prepare_out_dir, write_json
 from hexavoid.validation import format_validation_error
 
-__all__ = ["SCHEMA", "CampaignStore", "OUTPUT_NAMES"]
+__all__ = ["SCHEMA", "CampaignStore", "OUTPUT_NAMES", "code_fingerprint"]
 
 _F, _I, _B, _S = pa.float64(), pa.int64(), pa.bool_(), pa.string()
 # One row per (scenario index, algorithm): the draw, the run's outcome, its timing.
@@ -72,6 +74,17 @@ def _first_difference(a: Any, b: Any, path: str = "") -> str:
     return f"{path}: {a!r} != {b!r}"
 
 
+@functools.cache
+def code_fingerprint() -> str:
+    """SHA-256 of this installation's hexavoid sources and built-in scenarios: rows written by
+    other code are not resumed into a campaign (they would mix two versions' results)."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted([*root.rglob("*.py"), *root.rglob("*.toml")]):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
 def _spec_json(spec: CampaignSpec) -> dict[str, Any]:
     """The spec as JSON, as a spec file would give it (no per-run algorithm in the base)."""
     return spec.model_dump(mode="json", exclude={"base": {"guidance": {"algorithm"}}})
@@ -87,27 +100,38 @@ class CampaignStore:
 
     @classmethod
     def open(
-        cls, out: Path, spec: CampaignSpec, seed: int, *, force: bool = False
-    ) -> CampaignStore:
-        """Create ``out`` or resume it: a folder holding another spec or seed is refused,
-        unless ``force`` clears its campaign files (:data:`OUTPUT_NAMES`) first."""
+        cls, out: Path, spec: CampaignSpec, seed: int, *, force: bool = False,
+        restart_other_code: bool = False,
+    ) -> CampaignStore:  # fmt: skip
+        """Create ``out`` or resume it: a folder holding another spec or seed, or rows written
+        by other hexavoid code, is refused, unless ``force`` clears its campaign files
+        (:data:`OUTPUT_NAMES`) first; ``restart_other_code`` clears them only in that last
+        case (the same campaign, other code: its rows are out of date)."""
         store = cls(out, spec, seed)
-        manifest = {"format": _FORMAT, "spec": _spec_json(spec), "seed": seed}
-        if force:
-            store._clear()
-        prepare_out_dir(out)
+        manifest = {"format": _FORMAT, "spec": _spec_json(spec), "seed": seed,
+                    "code": code_fingerprint()}  # fmt: skip
         path = out / _MANIFEST
-        if path.exists():
-            held = _read_manifest(path)
-            held = {k: held.get(k) for k in manifest}
-            if held != manifest:
-                raise UserError(
-                    f"--out {out} holds another campaign ({_first_difference(held, manifest)}); "
-                    "use another --out, or --force to start over"
-                )
-        elif store.runs_dir.exists():
-            raise UserError(f"--out {out}: {_RUNS} exists without {_MANIFEST}; use --force")
-        else:
+        held = None
+        if not force and path.exists():
+            held = {k: _read_manifest(path).get(k) for k in manifest}
+        other_code = held is not None and held != manifest and {**held, "code": None} == {
+            **manifest, "code": None}  # fmt: skip
+        if force or (other_code and restart_other_code):
+            store._clear()
+            held = None
+        prepare_out_dir(out)
+        if held is not None and held != manifest:
+            what = (
+                "rows written by other hexavoid code, which a resume would mix with this code's"
+                if other_code
+                else f"another campaign ({_first_difference(held, manifest)})"
+            )
+            raise UserError(
+                f"--out {out} holds {what}; use another --out, or --force to start over"
+            )
+        if held is None:
+            if store.runs_dir.exists():
+                raise UserError(f"--out {out}: {_RUNS} exists without {_MANIFEST}; use --force")
             store.write_json(
                 _MANIFEST, {**manifest, "created_with": f"hexavoid {version('hexavoid')}"}
             )

@@ -140,7 +140,9 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
         for label, folder, sets in CAMPAIGNS:
             click.echo(f"Simulation III, {label}: {n} cases", err=True)
             spec = load_campaign_spec("sim3", list(sets))
-            summary = run_campaign(spec, n=n, workers=workers, out=out / folder, progress=True)
+            # a campaign left by other code is run again: the report is of this code
+            summary = run_campaign(spec, n=n, workers=workers, out=out / folder, progress=True,
+                                   restart_other_code=True)  # fmt: skip
             campaigns.append((label, summary))
             if plots:
                 from hexavoid.plots.campaign import plot_campaign
