@@ -56,10 +56,6 @@ def command(
     Writes OUT/runs.parquet (one row per scenario and algorithm), OUT/summary.json and
     OUT/figures/*.png.
     """
-    if scheduler is None:  # the local workers' server imports while this process does
-        from hexavoid.campaign.pool import start_server
-
-        start_server()
     from hexavoid.campaign.runner import run_campaign  # here: the other commands start faster
     from hexavoid.campaign.spec import load_campaign_spec
 
