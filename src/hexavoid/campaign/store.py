@@ -3,8 +3,9 @@
 ``runs.parquet`` is a folder (a Parquet dataset) holding one file per finished batch, each
 written under a hidden temporary name, flushed to disk and renamed into place, so a file
 either is whole or is not there. The files are the record of what is done: re-opening the
-folder with the same spec and seed resumes from them. The manifest holds the spec and seed;
-a different one on an existing folder is refused unless ``force`` clears the folder.
+folder with the same spec and seed resumes from them. The manifest holds the spec, the seed
+and the fingerprint of the code that wrote the rows; a different one on an existing folder is
+refused unless ``force`` clears the folder.
 """
 
 from __future__ import annotations
