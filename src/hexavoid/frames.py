@@ -13,7 +13,7 @@ import numpy as np
 
 from hexavoid.jit import njit
 
-__all__ = ["dcm", "C_bn", "euler_rates", "wrap_angle"]
+__all__ = ["dcm", "C_bn", "body_from_ned", "ned_from_body", "euler_rates", "wrap_angle"]
 
 
 @njit
@@ -27,6 +27,26 @@ def dcm(phi: float, theta: float, psi: float) -> tuple[float, ...]:
         -cf * sp + sf * st * cp, cf * cp + sf * st * sp, sf * ct,
         sf * sp + cf * st * cp, -sf * cp + cf * st * sp, cf * ct,
     )  # fmt: skip
+
+
+@njit
+def body_from_ned(c: tuple, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """``C_bn @ [x, y, z]`` with ``c`` the nine entries of :func:`dcm`: NED to body."""
+    return (
+        c[0] * x + c[1] * y + c[2] * z,
+        c[3] * x + c[4] * y + c[5] * z,
+        c[6] * x + c[7] * y + c[8] * z,
+    )
+
+
+@njit
+def ned_from_body(c: tuple, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """``C_bn^T @ [x, y, z]`` with ``c`` the nine entries of :func:`dcm`: body to NED."""
+    return (
+        c[0] * x + c[3] * y + c[6] * z,
+        c[1] * x + c[4] * y + c[7] * z,
+        c[2] * x + c[5] * y + c[8] * z,
+    )
 
 
 @njit

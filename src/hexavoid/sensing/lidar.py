@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from hexavoid.frames import C_bn
+from hexavoid.frames import body_from_ned, dcm
 from hexavoid.jit import njit
 from hexavoid.params import LidarParams
 
@@ -54,7 +54,7 @@ def visible_points_into(
     """Write the points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid to the first
     rows of ``out`` (at least as many rows as ``cloud``), in order; returns their number. The
     shifted cloud is never built (an obstacle's surface about its centre, and the centre)."""
-    C = C_bn(x_uav[6], x_uav[7], x_uav[8])
+    c = dcm(x_uav[6], x_uav[7], x_uav[8])
     rng, tan_h, tan_v = lid[L_RANGE], lid[L_TAN_H], lid[L_TAN_V]
     ox, oy, oz = origin_ned[0] - x_uav[0], origin_ned[1] - x_uav[1], origin_ned[2] - x_uav[2]
     count = 0
@@ -62,9 +62,7 @@ def visible_points_into(
         dx = cloud[i, 0] + ox
         dy = cloud[i, 1] + oy
         dz = cloud[i, 2] + oz
-        xb = C[0, 0] * dx + C[0, 1] * dy + C[0, 2] * dz
-        yb = C[1, 0] * dx + C[1, 1] * dy + C[1, 2] * dz
-        zb = C[2, 0] * dx + C[2, 1] * dy + C[2, 2] * dz
+        xb, yb, zb = body_from_ned(c, dx, dy, dz)
         ok = (xb > 0.0) & (xb <= rng) & (abs(yb) <= xb * tan_h) & (abs(zb) <= xb * tan_v)
         # written every time, kept only when inside: no branch in the loop
         out[count, 0] = cloud[i, 0] + origin_ned[0]
@@ -80,11 +78,9 @@ def could_see_sphere(c_ned: np.ndarray, radius: float, x_uav: np.ndarray, lid: n
     along the boresight, wholly behind the sensor, or wholly outside one of the pyramid's four
     side planes ``|y_b| = x_b tan(H/2)``, ``|z_b| = x_b tan(V/2)``. Exact-safe: the radius
     is taken a little larger than it is, far above rounding."""
-    C = C_bn(x_uav[6], x_uav[7], x_uav[8])
+    c = dcm(x_uav[6], x_uav[7], x_uav[8])
     dx, dy, dz = c_ned[0] - x_uav[0], c_ned[1] - x_uav[1], c_ned[2] - x_uav[2]
-    xb = C[0, 0] * dx + C[0, 1] * dy + C[0, 2] * dz
-    yb = C[1, 0] * dx + C[1, 1] * dy + C[1, 2] * dz
-    zb = C[2, 0] * dx + C[2, 1] * dy + C[2, 2] * dz
+    xb, yb, zb = body_from_ned(c, dx, dy, dz)
     r = radius * (1.0 + 1e-9) + 1e-9
     if xb - r > lid[L_RANGE] or xb + r <= 0.0:
         return False

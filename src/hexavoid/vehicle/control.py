@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from hexavoid.frames import dcm, wrap_angle
+from hexavoid.frames import dcm, ned_from_body, wrap_angle
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams
 from hexavoid.vehicle.dynamics import V_G, V_JX, V_JY, V_JZ, V_MASS
@@ -46,10 +46,8 @@ def control(
     phi, theta, psi = x[6], x[7], x[8]
     ub, vb, wb = x[3], x[4], x[5]
     p, q, r = x[9], x[10], x[11]
-    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(phi, theta, psi)
-    vn = c00 * ub + c10 * vb + c20 * wb  # v_ned = C_bn^T v_b (eq 1)
-    ve = c01 * ub + c11 * vb + c21 * wb
-    vd = c02 * ub + c12 * vb + c22 * wb
+    c = dcm(phi, theta, psi)
+    vn, ve, vd = ned_from_body(c, ub, vb, wb)  # eq 1
     m, g = veh[V_MASS], veh[V_G]
     wv, zv, wh, zh = ctl[C_WV], ctl[C_ZV], ctl[C_WH], ctl[C_ZH]
     # eq 7: T = m (2 zv wv z_dot + wv^2 (z - z_d) + g) / (cos phi cos theta)
@@ -69,8 +67,8 @@ def control(
         vy_cmd *= vmax / speed_cmd
     ax = 2 * zh * wh * (vx_cmd - vn)
     ay = 2 * zh * wh * (vy_cmd - ve)
-    a_u = c00 * ax + c01 * ay  # eq 10: a_body = C_bn [ax, ay, 0]
-    a_v = c10 * ax + c11 * ay
+    a_u = c[0] * ax + c[1] * ay  # eq 10: a_body = C_bn [ax, ay, 0]
+    a_v = c[3] * ax + c[4] * ay
     tilt = ctl[C_TILT]
     phi_d = _clip(math.atan2(a_v, g), tilt)  # eq 11, limited to +-20 deg
     theta_d = _clip(math.atan2(-a_u, g), tilt)  # eq 12

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexavoid.frames import dcm, euler_rates
+from hexavoid.frames import dcm, euler_rates, ned_from_body
 from hexavoid.jit import njit
 from hexavoid.params import VehicleParams
 
@@ -43,17 +43,14 @@ def dynamics_into(x: np.ndarray, u: np.ndarray, veh: np.ndarray, dx: np.ndarray)
     phi, theta, psi = x[6], x[7], x[8]
     ub, vb, wb = x[3], x[4], x[5]
     p, q, r = x[9], x[10], x[11]
-    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(phi, theta, psi)
+    c = dcm(phi, theta, psi)
     m, g = veh[V_MASS], veh[V_G]
     jx, jy, jz = veh[V_JX], veh[V_JY], veh[V_JZ]
-    # eq 1: r_dot = C_bn^T v_b
-    dx[0] = c00 * ub + c10 * vb + c20 * wb
-    dx[1] = c01 * ub + c11 * vb + c21 * wb
-    dx[2] = c02 * ub + c12 * vb + c22 * wb
+    dx[0], dx[1], dx[2] = ned_from_body(c, ub, vb, wb)  # eq 1: r_dot = C_bn^T v_b
     # eq 2: v_dot = F_b / m + C_bn g_n - omega x v_b, with F_b = [0, 0, -T] (eq 5)
-    dx[3] = g * c02 - (q * wb - r * vb)
-    dx[4] = g * c12 - (r * ub - p * wb)
-    dx[5] = -u[0] / m + g * c22 - (p * vb - q * ub)
+    dx[3] = g * c[2] - (q * wb - r * vb)
+    dx[4] = g * c[5] - (r * ub - p * wb)
+    dx[5] = -u[0] / m + g * c[8] - (p * vb - q * ub)
     dx[6], dx[7], dx[8] = euler_rates(phi, theta, p, q, r)
     # eq 3: omega_dot = J^-1 (M - omega x J omega), J diagonal
     dx[9] = (u[1] - (q * jz * r - r * jy * q)) / jx
@@ -101,11 +98,7 @@ def rk4_step(x: np.ndarray, u: np.ndarray, veh: np.ndarray, dt: float) -> np.nda
 @njit
 def velocity_ned_into(x: np.ndarray, out: np.ndarray) -> None:
     """Velocity in NED [m/s] of state ``x`` (eq 1), written into ``out`` (3,)."""
-    c00, c01, c02, c10, c11, c12, c20, c21, c22 = dcm(x[6], x[7], x[8])
-    ub, vb, wb = x[3], x[4], x[5]
-    out[0] = c00 * ub + c10 * vb + c20 * wb
-    out[1] = c01 * ub + c11 * vb + c21 * wb
-    out[2] = c02 * ub + c12 * vb + c22 * wb
+    out[0], out[1], out[2] = ned_from_body(dcm(x[6], x[7], x[8]), x[3], x[4], x[5])
 
 
 @njit
