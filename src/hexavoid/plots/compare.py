@@ -10,15 +10,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from hexavoid.plots.style import (
-    OBSTACLE_COLOR,
     RUN_COLORS,
     apply_view,
-    clip_to_box,
     draw_obstacle,
+    draw_obstacle_track,
     draw_path,
     draw_points,
     draw_safety_margin,
     draw_separation,
+    draw_start_and_goal,
     has_obstacle,
     index_at,
     legend_outside,
@@ -70,14 +70,7 @@ def plot_compare_trajectories(results: list[SimResult], path: Path) -> Path:
             scene += [centre - radius_m, centre + radius_m]
     box = view_box(scene)
     if closest:
-        draw_path(
-            axes,
-            clip_to_box(map_of(longest.trace, "obs_"), box),
-            color=OBSTACLE_COLOR,
-            linestyle="--",
-            linewidth=1.2,
-            label="obstacle centre",
-        )
+        draw_obstacle_track(axes, map_of(longest.trace, "obs_"), box)
     for r, color, i_min in closest:
         s = r.summary
         when = f"obstacle at {r.algorithm}'s closest approach ({s['min_separation_time_s']:.2f} s)"
@@ -92,10 +85,7 @@ def plot_compare_trajectories(results: list[SimResult], path: Path) -> Path:
         )
     for r, color in zip(results, RUN_COLORS, strict=False):
         draw_path(axes, map_of(r.trace), color=color, linewidth=1.8, label=_label(r))
-    draw_points(axes, scene[0][0], marker="o", color="k", label="start")
-    draw_points(
-        axes, goal, marker="*", color="gold", markeredgecolor="k", markersize=14, label="goal"
-    )
+    draw_start_and_goal(axes, scene[0][0], goal)
     apply_view(axes, box)
     fig.suptitle(f"{name}: UAV trajectories by algorithm")
     return save_figure(fig, path)

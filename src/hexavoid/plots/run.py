@@ -17,12 +17,13 @@ from hexavoid.plots.style import (
     OBSTACLE_COLOR,
     UAV_COLOR,
     apply_view,
-    clip_to_box,
     draw_obstacle,
+    draw_obstacle_track,
     draw_path,
     draw_points,
     draw_safety_margin,
     draw_separation,
+    draw_start_and_goal,
     has_obstacle,
     index_at,
     legend_outside,
@@ -77,14 +78,7 @@ def _trajectory(result: SimResult, path: Path) -> Path:
         i_min = index_at(t_s, s["min_separation_time_s"])
         scene += [obs[i_min] - radius_m, obs[i_min] + radius_m]
         box = view_box(scene)
-        draw_path(
-            axes,
-            clip_to_box(obs, box),
-            color=OBSTACLE_COLOR,
-            linestyle="--",
-            linewidth=1.2,
-            label="obstacle centre",
-        )
+        draw_obstacle_track(axes, obs, box)
         draw_obstacle(
             axes,
             obs[i_min],
@@ -102,10 +96,7 @@ def _trajectory(result: SimResult, path: Path) -> Path:
     else:
         box = view_box(scene)
     draw_path(axes, uav, color=UAV_COLOR, linewidth=1.8, label="UAV")
-    draw_points(axes, uav[0], marker="o", color="k", label="start")
-    draw_points(
-        axes, goal, marker="*", color="gold", markeredgecolor="k", markersize=14, label="goal"
-    )
+    draw_start_and_goal(axes, uav[0], goal)
     if s["first_detection_time_s"] is not None:
         t_det = s["first_detection_time_s"]
         draw_points(

@@ -26,6 +26,7 @@ __all__ = [
     "DPI", "UAV_COLOR", "OBSTACLE_COLOR", "AVOID_COLOR", "RUN_COLORS", "TrajectoryAxes",
     "new_figure", "save_figure", "has_obstacle", "ned_to_map", "map_of",
     "index_at", "trajectory_axes", "draw_path", "draw_points", "draw_obstacle", "view_box",
+    "draw_obstacle_track", "draw_start_and_goal",
     "apply_view", "clip_to_box", "legend_outside", "mark_events", "draw_separation",
     "draw_safety_margin",
 ]  # fmt: skip
@@ -103,6 +104,18 @@ def draw_points(axes: TrajectoryAxes, xyz_map: np.ndarray, **style: Any) -> None
     """Markers at the (n, 3) map points in both views."""
     pts = np.atleast_2d(xyz_map)
     draw_path(axes, pts, **{"linestyle": "none", "markersize": 9, **style})
+
+
+def draw_obstacle_track(axes: TrajectoryAxes, obs_map: np.ndarray, box: tuple) -> None:
+    """The obstacle centre's path, dashed, clipped to the scene ``box`` of :func:`view_box`."""
+    draw_path(axes, clip_to_box(obs_map, box), color=OBSTACLE_COLOR, linestyle="--",
+              linewidth=1.2, label="obstacle centre")  # fmt: skip
+
+
+def draw_start_and_goal(axes: TrajectoryAxes, start_map: np.ndarray, goal_map: np.ndarray) -> None:
+    draw_points(axes, start_map, marker="o", color="k", label="start")
+    draw_points(axes, goal_map, marker="*", color="gold", markeredgecolor="k", markersize=14,
+                label="goal")  # fmt: skip
 
 
 def draw_obstacle(
