@@ -17,8 +17,9 @@ from collections.abc import Callable
 from typing import TypeVar
 
 import numba
+import numpy as np
 
-__all__ = ["njit", "jit_enabled"]
+__all__ = ["njit", "jit_enabled", "copy_into"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -32,3 +33,12 @@ def njit(fn: F) -> F:
 def jit_enabled() -> bool:
     """True when numba compiles (``NUMBA_DISABLE_JIT`` is not set to 1)."""
     return not numba.config.DISABLE_JIT  # type: ignore[attr-defined]
+
+
+@njit
+def copy_into(dst: np.ndarray, src: np.ndarray) -> None:
+    """``dst[:] = src`` for 1-D arrays, one element at a time. numba compiles an array slice
+    assignment with a shape check whose error message alone costs about 2 s of a cold compile.
+    """
+    for i in range(src.shape[0]):
+        dst[i] = src[i]

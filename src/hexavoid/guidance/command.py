@@ -14,7 +14,7 @@ import numpy as np
 from hexavoid.guidance.baseline import baseline_decision
 from hexavoid.guidance.options import Algorithm
 from hexavoid.guidance.proposed import AVOID, GOAL, proposed_decision
-from hexavoid.jit import njit
+from hexavoid.jit import copy_into, njit
 
 __all__ = ["guidance_step", "new_memory", "algorithm_code", "GOAL", "AVOID"]
 
@@ -51,7 +51,7 @@ def guidance_step(
         mode, aim = baseline_decision(r_uav, v_uav, centre_ned, r_s, opts)
         facing, fx, fy = True, centre_ned[0], centre_ned[1]
     if mode == AVOID:
-        memory[2:5] = aim
+        copy_into(memory[2:5], aim)
         memory[1] = t_s + hold_s
     elif t_s < memory[1] - 1e-9:  # OPEN-POINTS 17: keep avoiding a while
         mode, aim = AVOID, memory[2:5].copy()

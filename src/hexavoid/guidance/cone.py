@@ -47,22 +47,30 @@ def tangent_circle(
 
 
 @njit
+def _cross(a: np.ndarray, b: tuple) -> tuple[float, float, float]:
+    """``a x b`` of two 3-vectors."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit
 def circle_points(
     c: np.ndarray, rho: float, axis: np.ndarray, n: int, horizontal: bool
 ) -> np.ndarray:
     """``n`` points (n, 3) evenly spaced on a circle; ``horizontal`` keeps only the two whose
     offset from ``c`` is level (OPEN-POINTS 20). Index 0 is the level point to the axis' right.
     """
-    e1 = np.cross(axis, np.array([0.0, 0.0, -1.0]))  # level, square to the axis
+    e1 = np.array(_cross(axis, (0.0, 0.0, -1.0)))  # level, square to the axis
     if _norm(e1) < 1e-9:
-        e1 = np.cross(axis, np.array([1.0, 0.0, 0.0]))
+        e1 = np.array(_cross(axis, (1.0, 0.0, 0.0)))
     e1 /= _norm(e1)
-    e2 = np.cross(axis, e1)
+    e2 = _cross(axis, e1)
     m = 2 if horizontal else n
     out = np.empty((m, 3))
     for k in range(m):
         ang = 2.0 * math.pi * k / m
-        out[k] = c + rho * (math.cos(ang) * e1 + math.sin(ang) * e2)
+        cos_a, sin_a = math.cos(ang), math.sin(ang)
+        for i in range(3):
+            out[k, i] = c[i] + rho * (cos_a * e1[i] + sin_a * e2[i])
     return out
 
 

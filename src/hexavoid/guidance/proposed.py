@@ -61,6 +61,16 @@ def time_to_threat(
 
 
 @njit
+def _first_best(keep: np.ndarray, score: np.ndarray) -> int:
+    """Index of the kept entry of highest ``score``, the first of equals; 0 when none is kept."""
+    best, top = 0, -np.inf
+    for k in range(keep.shape[0]):
+        if keep[k] and score[k] > top:
+            best, top = k, score[k]
+    return best
+
+
+@njit
 def proposed_decision(
     r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float, opts: np.ndarray
 ) -> tuple[int, np.ndarray, float]:
@@ -104,8 +114,6 @@ def proposed_decision(
     speed = math.sqrt(np.sum(v_uav**2))
     if speed >= opts[G_ZERO_V]:
         best = closest_to_velocity(cands, keep, r_uav, v_uav)
-    elif opts[G_ZV_FIRST] > 0.5:  # OPEN-POINTS 15: the first kept candidate
-        best = int(np.argmax(keep))
-    else:  # OPEN-POINTS 15: the kept candidate farthest from the predicted track
-        best = int(np.argmax(np.where(keep, clearance, -1.0)))
+    else:  # OPEN-POINTS 15: the first kept candidate, or the one farthest from the track
+        best = _first_best(keep, clearance if opts[G_ZV_FIRST] < 0.5 else np.zeros(m))
     return AVOID, cands[best].copy(), t_a

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexavoid.jit import njit
+from hexavoid.jit import copy_into, njit
 from hexavoid.vehicle.control import control
 from hexavoid.vehicle.dynamics import rk4_into
 from hexavoid.vehicle.mixer import mix_into
@@ -36,7 +36,7 @@ def fly(
     w2 = np.empty(B_pinv.shape[0])
     x_next = np.empty_like(x)
     for k in range(states.shape[0]):
-        states[k] = x
+        copy_into(states[k], x)
         u_cmd = control(x, r_cmd_ned, psi_cmd, ctl, veh)
         mix_into(u_cmd, B, B_pinv, w2, wrenches[k])
         rk4_into(x, wrenches[k], veh, dt, work, x_next)

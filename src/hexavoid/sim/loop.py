@@ -16,7 +16,7 @@ import numpy as np
 from hexavoid.estimation.track import M_RADIUS, M_STARTED, Track, track_ready, track_step
 from hexavoid.guidance.command import AVOID, algorithm_code, guidance_step, new_memory
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
-from hexavoid.jit import njit
+from hexavoid.jit import copy_into, njit
 from hexavoid.params import EstimatorParams
 from hexavoid.perception.bounding import (
     ENCLOSE_ALL,
@@ -141,12 +141,13 @@ def run_frames(
             x, v_ned, f, t_s, lid, surfaces, centres, radii, enclose, track, guidance, work
         )
         row = frames[f]
-        row[0:3], row[3] = r_cmd, psi_cmd
+        copy_into(row[0:3], r_cmd)
+        row[3] = psi_cmd
         if meta[M_STARTED] > 0.0:
-            row[4:13] = xh
+            copy_into(row[4:13], xh)
             row[16] = meta[M_RADIUS] + d_sm
         if seen:
-            row[13:16] = centre
+            copy_into(row[13:16], centre)
         row[17], row[18] = n_seen, mode
         if (
             stop_at_goal and mode != AVOID and f > 0
@@ -154,7 +155,7 @@ def run_frames(
             and math.sqrt(np.sum(v_ned**2)) < speed_mps
             and _clear(x, v_ned, f, centres, velocities)
         ):  # fmt: skip
-            states[k0] = x
+            copy_into(states[k0], x)
             return RUN_GOAL_REACHED, k0 + 1
         x, ok = fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[k0 : k0 + spf],
                     wrenches[k0 : k0 + spf])  # fmt: skip
