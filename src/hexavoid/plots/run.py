@@ -7,11 +7,13 @@ run has an obstacle, ``estimates.png`` (the nine filter estimates against truth,
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
 
+from hexavoid.plots.render import render
 from hexavoid.plots.style import (
     AVOID_COLOR,
     OBSTACLE_COLOR,
@@ -51,13 +53,10 @@ def plot_run(result: SimResult, out_dir: Path) -> list[Path]:
     """Write the run's figures under ``out_dir`` (created) and return their paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [
-        _trajectory(result, out_dir / "trajectory_3d.png"),
-        _states(result, out_dir / "uav_states.png"),
-    ]
+    jobs = [(_trajectory, "trajectory_3d.png"), (_states, "uav_states.png")]
     if has_obstacle(result.trace):
-        paths.append(_estimates(result, out_dir / "estimates.png"))
-    return paths
+        jobs.append((_estimates, "estimates.png"))
+    return render([(partial(draw, result), out_dir / name) for draw, name in jobs])
 
 
 def _title(result: SimResult, what: str) -> str:

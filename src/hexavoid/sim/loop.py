@@ -37,6 +37,7 @@ from hexavoid.world.obstacles import Obstacle, sphere_surface_points
 __all__ = [
     "simulate",
     "build_obstacles",
+    "loop_inputs",
     "run_frames",
     "frame_step",
     "frame_work",
@@ -178,42 +179,54 @@ def guidance_state(gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float) ->
             gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
 
 
-def simulate(sc: Scenario) -> SimResult:
-    """Run one scenario to its stop rule, its duration, or divergence."""
-    wall0 = time.perf_counter()
-    gp, ep = sc.guidance, sc.estimator
-    dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
-    n_frames = n_total // spf
-    obstacles = build_obstacles(sc)
-    goal = np.array(sc.uav.goal_ned_m)
+def _start_state(sc: Scenario) -> np.ndarray:
+    """The UAV's state at t = 0: at rest at its start position and yaw."""
     x = np.zeros(N_STATE)
     x[0:3] = sc.uav.position_ned_m
     x[8] = math.radians(sc.uav.yaw_deg)
-    # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
-    notes = [
-        f"the UAV starts inside obstacle {i}: contact from t = 0"
-        for i, ob in enumerate(obstacles)
-        if ob.surface_distance(x[0:3], 0.0) == 0.0
-    ]
+    return x
+
+
+def loop_inputs(sc: Scenario, obstacles: list[Obstacle]) -> tuple:
+    """The arguments of :func:`run_frames` for ``sc``: the packed parameters, the obstacles'
+    centres and velocities at every frame, and the output arrays, filled with NaN."""
+    gp = sc.guidance
+    dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
+    n_frames = n_total // spf
+    x = _start_state(sc)
     t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
     centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
     velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    states = np.full((n_total, N_STATE), np.nan)
-    wrenches = np.full((n_total, 4), np.nan)
-    frames = np.full((n_frames, FRAME_COLUMNS), np.nan)
     surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
-    status, k_end = run_frames(
+    return (
         x, spf, dt,
         (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
          allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle)),
         pack_lidar(sc.lidar), surfaces,
         centres, velocities, np.array([ob.radius_m for ob in obstacles]),
         ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR,
-        track_state(ep, sc.lidar.period_s, gp.exact_transition),
-        guidance_state(gp, goal, x[8]),
+        track_state(sc.estimator, sc.lidar.period_s, gp.exact_transition),
+        guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8]),
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
-        states, wrenches, frames, frame_work(surfaces),
+        np.full((n_total, N_STATE), np.nan), np.full((n_total, 4), np.nan),
+        np.full((n_frames, FRAME_COLUMNS), np.nan), frame_work(surfaces),
     )  # fmt: skip
+
+
+def simulate(sc: Scenario) -> SimResult:
+    """Run one scenario to its stop rule, its duration, or divergence."""
+    wall0 = time.perf_counter()
+    gp, dt, spf = sc.guidance, sc.controller.dt_s, sc.steps_per_frame
+    obstacles = build_obstacles(sc)
+    # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
+    notes = [
+        f"the UAV starts inside obstacle {i}: contact from t = 0"
+        for i, ob in enumerate(obstacles)
+        if ob.surface_distance(_start_state(sc)[0:3], 0.0) == 0.0
+    ]
+    inputs = loop_inputs(sc, obstacles)
+    states, wrenches, frames = inputs[13:16]
+    status, k_end = run_frames(*inputs)
     exit_status = (ExitStatus.TIME_LIMIT, ExitStatus.GOAL_REACHED, ExitStatus.DIVERGED)[status]
     if exit_status is ExitStatus.DIVERGED:
         t_div = (k_end - spf) * dt

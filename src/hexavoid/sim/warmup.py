@@ -4,20 +4,34 @@ Numba compiles a kernel at its first call and caches the machine code on disk
 (:mod:`hexavoid.jit`). Calling :func:`warm_up` in a parent process before it starts workers
 means the workers load the cache instead of all compiling at once, and a benchmark that
 calls it first times warm code only.
+
+On a cold cache the compile is split over two cores: a helper process compiles the
+perception and estimation kernels while this one compiles guidance and the vehicle; the
+frame loop that calls them all is compiled last and loads both halves from the cache (the
+cache keeps each kernel's LLVM bitcode, so the caller inlines them as if compiled here).
 """
 
 from __future__ import annotations
 
 import contextlib
+import subprocess
 import sys
 import threading
 from collections.abc import Iterator
 
-from hexavoid.guidance.options import Algorithm, GuidanceParams
-from hexavoid.sim.loop import simulate
-from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
+import numpy as np
 
-__all__ = ["warm_up", "warm_up_scenario", "notice_if_slow", "COLD_NOTICE"]
+from hexavoid.estimation.track import track_step
+from hexavoid.guidance.command import guidance_step
+from hexavoid.guidance.options import Algorithm, GuidanceParams
+from hexavoid.jit import jit_enabled
+from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.sim.inner_loop import fly
+from hexavoid.sim.loop import _sense, build_obstacles, loop_inputs, run_frames, simulate
+from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
+from hexavoid.vehicle.dynamics import velocity_ned
+
+__all__ = ["warm_up", "warm_up_scenario", "compile_half", "notice_if_slow", "COLD_NOTICE"]
 
 
 def warm_up_scenario(algorithm: Algorithm) -> Scenario:
@@ -40,7 +54,7 @@ def warm_up_scenario(algorithm: Algorithm) -> Scenario:
 
 COLD_NOTICE = (
     "hexavoid: compiling the simulation kernels on first use "
-    "(about half a minute, once: later runs load them from the cache)"
+    "(about 15 s, once: later runs load them from the cache)"
 )
 
 
@@ -58,12 +72,62 @@ def notice_if_slow(after_s: float, message: str) -> Iterator[None]:
         timer.join()  # the campaign's fork server forks after a warm-up: no stray thread
 
 
+def compile_half(half: str) -> None:
+    """Compile (or load) one half of the kernels that :func:`hexavoid.sim.loop.frame_step`
+    and :func:`hexavoid.sim.loop.run_frames` call, called with the argument types the loop
+    calls them with: ``"perception"`` (sensing, bounding sphere, filter) or ``"guidance"``
+    (guidance decision, 100 Hz flight). A call that drifted from the loop's would only make
+    the loop compile that kernel again itself: a slower cold start, the same results."""
+    sc = warm_up_scenario(Algorithm.PROPOSED)
+    x, spf, dt, vehicle, lid, surfaces, centres, _, radii, enclose, track, guidance, _, \
+        states, wrenches, _, work = loop_inputs(sc, build_obstacles(sc))  # fmt: skip
+    xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = track
+    centre = np.zeros(3)
+    if half == "perception":
+        pts = _sense(x, 0, surfaces, centres, radii, lid, work[0])
+        bounding_sphere(pts, enclose, work[1])
+        track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
+    elif half == "guidance":
+        algorithm, opts, goal, d_sm, hold_s, memory = guidance
+        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), xh, True, 1.0, True, centre,
+                      1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
+        veh, ctl, B, B_pinv = vehicle
+        fly(x, centre, 0.0, ctl, veh, B, B_pinv, dt, states[0:spf], wrenches[0:spf])
+    else:
+        raise ValueError(f"unknown half {half!r}: 'perception' or 'guidance'")
+
+
+def _cache_is_cold() -> bool:
+    """True when numba's on-disk cache holds no frame loop for the current source. It reads
+    numba's (private) cache index; anything unexpected counts as warm, which costs only the
+    two-core compile."""
+    try:
+        return not run_frames._cache._cache_file._load_index()  # type: ignore[attr-defined]
+    except (AttributeError, OSError):
+        return False
+
+
+def _compile_on_two_cores() -> None:
+    helper = subprocess.Popen(
+        [sys.executable, "-c",
+         "from hexavoid.sim.warmup import compile_half; compile_half('perception')"],
+        stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        compile_half("guidance")
+    finally:
+        helper.wait()
+
+
 def warm_up(notice_after_s: float = 3.0) -> None:
     """Run the warm-up scenario once per avoidance algorithm (about 0.1 s with a warm cache).
 
-    On a cold cache numba compiles the closed loop first; when the warm-up is still running
-    after ``notice_after_s`` it says so once on stderr, so that a first run does not look hung.
+    On a cold cache numba compiles the closed loop first, on two cores; when the warm-up is
+    still running after ``notice_after_s`` it says so once on stderr, so that a first run
+    does not look hung.
     """
     with notice_if_slow(notice_after_s, COLD_NOTICE):
+        if jit_enabled() and _cache_is_cold():
+            _compile_on_two_cores()
         for algorithm in (Algorithm.PROPOSED, Algorithm.BASELINE):
             simulate(warm_up_scenario(algorithm))
