@@ -5,6 +5,7 @@ of minimum separation, per algorithm (figures as in :mod:`hexavoid.plots.style`:
 from __future__ import annotations
 
 import json
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from matplotlib.collections import LineCollection
 
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.errors import UserError
+from hexavoid.plots.render import render
 from hexavoid.plots.style import (
     OBSTACLE_COLOR,
     RUN_COLORS,
@@ -88,10 +90,7 @@ def plot_campaign(out: Path) -> list[Path]:
     except (OSError, ValueError, KeyError) as err:
         raise UserError(f"{out}: no readable summary.json ({err})") from None
     fig_dir = out / "figures"
-    paths = [fig_dir / "separation_all.png", fig_dir / "min_separation.png"]
-    try:
-        _separation_vs_time(store, n, paths[0])
-        _min_separation(store, n, paths[1])
-    except OSError as err:
-        raise UserError(f"{fig_dir}: cannot write ({err.strerror or err})") from None
-    return paths
+    return render([
+        (partial(_separation_vs_time, store, n), fig_dir / "separation_all.png"),
+        (partial(_min_separation, store, n), fig_dir / "min_separation.png"),
+    ])  # fmt: skip
