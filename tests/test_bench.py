@@ -47,8 +47,10 @@ def test_frame_latency_is_keyed_by_point_count() -> None:
     r = frame_latency(points=(150, 400), frames=4)
     assert set(r) == {"150", "400"}
     for lat in r.values():
-        assert set(lat) == {"median", "p99"}
-        assert 0.0 < lat["median"] <= lat["p99"]
+        assert set(lat) == {"median", "p99", "sensing_p99", "with_sensing_p99"}
+        # the p99 of a sum of positive times is at least the p99 of either
+        assert 0.0 < lat["median"] <= lat["p99"] <= lat["with_sensing_p99"]
+        assert 0.0 < lat["sensing_p99"] <= lat["with_sensing_p99"]
 
 
 def test_the_frame_cloud_is_a_whole_sphere_inside_the_fov() -> None:
@@ -58,7 +60,7 @@ def test_the_frame_cloud_is_a_whole_sphere_inside_the_fov() -> None:
     for centre in ([5.5, -0.3, 0.0], [4.5, -0.1, 0.0]):  # the first and last frames
         seen = visible_points_of(surface, np.array(centre), np.zeros(12), pack_lidar(LidarParams()))
         assert len(seen) == n
-    assert _frame_times_s(n, 2).shape == (2,)
+    assert _frame_times_s(n, 2).shape == (2, 2)
 
 
 def test_rotorpy_comparison_is_null_without_the_extra() -> None:

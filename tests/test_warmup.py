@@ -19,10 +19,10 @@ from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.loop import _sense, frame_step, run_frames
+from hexavoid.sim.loop import sense, frame_step, run_frames
 from hexavoid.sim.warmup import warm_up
 warm_up(notice_after_s=3600.0)
-kernels = dict(_sense=_sense, bounding_sphere=bounding_sphere, track_step=track_step,
+kernels = dict(sense=sense, bounding_sphere=bounding_sphere, track_step=track_step,
                guidance_step=guidance_step, fly=fly, frame_step=frame_step, run_frames=run_frames)
 print(json.dumps({name: [len(k.stats.cache_hits), len(k.stats.cache_misses)]
                   for name, k in kernels.items()}))
@@ -37,7 +37,7 @@ def test_a_cold_warm_up_loads_the_helpers_half_from_the_cache(tmp_path: Path) ->
     stats = json.loads(run.stdout.strip().splitlines()[-1])
     hit, miss = [1, 0], [0, 1]
     # compiled by the helper process, loaded here
-    assert stats["_sense"] == stats["bounding_sphere"] == stats["track_step"] == hit
+    assert stats["sense"] == stats["bounding_sphere"] == stats["track_step"] == hit
     # compiled here, the frame loop last
     assert stats["guidance_step"] == stats["fly"] == miss
     assert stats["frame_step"] == stats["run_frames"] == miss

@@ -27,7 +27,14 @@ from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
 from hexavoid.sensing.lidar import pack_lidar
-from hexavoid.sim.loop import frame_step, frame_work, guidance_state, simulate, track_state
+from hexavoid.sim.loop import (
+    frame_step,
+    frame_work,
+    guidance_state,
+    sense,
+    simulate,
+    track_state,
+)
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
@@ -40,7 +47,8 @@ FRAME_POINTS = (1000, 10000, 100000)  # cloud sizes of the frame latency
 FRAME_CLOUD = (
     "the whole surface of a 1 m sphere (Fibonacci lattice, spacing chosen for the count) 4.5 to "
     "5.5 m ahead of a level UAV, all of it inside the eq-16 FoV (no occlusion: the back side "
-    "is returned too); per frame: FoV test, bounding sphere, Kalman step, proposed guidance"
+    "is returned too); a frame: bounding sphere, Kalman step, proposed guidance; timed apart "
+    "before it: the FoV test that returns the points (sensing)"
 )
 
 
@@ -83,8 +91,9 @@ def closed_loop(
 
 
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
-    """Wall time of each of ``frames`` perception + filter + guidance frames
-    (:func:`hexavoid.sim.loop.frame_step`, as the loop runs them) on a cloud of ``n_points``
+    """Wall times (frames, 2) of the sensing and of the perception + filter + guidance of each
+    of ``frames`` LiDAR frames (:func:`hexavoid.sim.loop.sense` and
+    :func:`hexavoid.sim.loop.frame_step`, as the loop runs them) on a cloud of ``n_points``
     (see :data:`FRAME_CLOUD`)."""
     surface = sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points)))
     lp, gp = LidarParams(), GuidanceParams()
@@ -96,24 +105,32 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     track = track_state(EstimatorParams(), lp.period_s, gp.exact_transition)
     guidance = guidance_state(gp, np.zeros(3), 0.0)
     radii = np.array([1.0])
-    work = frame_work((surface,))
-    out = np.empty(frames)
+    buf, fp_work = frame_work((surface,))
+    out = np.empty((frames, 2))
     for f in range(frames):
         t0 = time.perf_counter()
-        frame_step(x, v_ned, f, f * lp.period_s, lid, (surface,), centres, radii,
-                   ENCLOSE_FARTHEST_PAIR, track, guidance, work)  # fmt: skip
-        out[f] = time.perf_counter() - t0
+        pts = sense(x, f, (surface,), centres, radii, lid, buf)
+        t1 = time.perf_counter()
+        frame_step(pts, x, v_ned, f * lp.period_s, ENCLOSE_FARTHEST_PAIR, track, guidance,
+                   fp_work)  # fmt: skip
+        out[f] = t1 - t0, time.perf_counter() - t1
     return out
 
 
 def frame_latency(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200) -> dict[str, Any]:
-    """Per-frame latency [ms], median and p99, keyed by the point count as a string."""
+    """Per-frame latency [ms] of perception + filter + guidance, median and p99, keyed by the
+    point count as a string; with the p99 of the sensing before it and of both together."""
     warm_up()
     _frame_times_s(min(points), 3)
     result: dict[str, Any] = {}
     for n in points:
         ms = 1e3 * _frame_times_s(n, frames)
-        result[str(n)] = {"median": float(np.median(ms)), "p99": float(np.percentile(ms, 99))}
+        sensing, frame = ms[:, 0], ms[:, 1]
+        result[str(n)] = {
+            "median": float(np.median(frame)), "p99": float(np.percentile(frame, 99)),
+            "sensing_p99": float(np.percentile(sensing, 99)),
+            "with_sensing_p99": float(np.percentile(sensing + frame, 99)),
+        }  # fmt: skip
     return result
 
 

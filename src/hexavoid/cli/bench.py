@@ -24,7 +24,8 @@ def _table(r: dict[str, Any]) -> str:
     for n, lat in r["frame_latency_ms"].items():
         goal = f"   goal p99 {_GOALS[n]}" if n in _GOALS else ""
         lines.append(f"frame, {int(n):>7,} points        median {lat['median']:7.3f} ms   "
-                     f"p99 {lat['p99']:7.3f} ms{goal}")  # fmt: skip
+                     f"p99 {lat['p99']:7.3f} ms{goal}   (sensing p99 {lat['sensing_p99']:.3f} "
+                     f"ms; both {lat['with_sensing_p99']:.3f} ms)")  # fmt: skip
     lines.append(f"  ({r['frame_cloud']})")
     mc = r["campaign"]
     lines.append(

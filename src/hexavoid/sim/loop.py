@@ -39,6 +39,7 @@ __all__ = [
     "build_obstacles",
     "loop_inputs",
     "run_frames",
+    "sense",
     "frame_step",
     "frame_work",
     "track_state",
@@ -62,15 +63,15 @@ def build_obstacles(sc: Scenario) -> list[Obstacle]:
 
 
 def frame_work(surfaces: tuple) -> tuple:
-    """The scratch space of :func:`frame_step`, allocated once a run: room for every surface
-    point at once, and the farthest-pair search's arrays for as many points."""
+    """The scratch space of a frame, allocated once a run: room for every surface point at once
+    (:func:`sense`), and the farthest-pair search's arrays for as many (:func:`frame_step`)."""
     n = max(1, sum(s.shape[0] for s in surfaces))
     return np.empty((n, 3)), farthest_pair_work(n)
 
 
 @njit
-def _sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
-           lid: np.ndarray, buf: np.ndarray) -> np.ndarray:  # fmt: skip
+def sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
+          lid: np.ndarray, buf: np.ndarray) -> np.ndarray:  # fmt: skip
     """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf``; spheres out of
     reach are skipped."""
     total = 0
@@ -95,27 +96,25 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
 
 @njit
 def frame_step(
-    x: np.ndarray, v_ned: np.ndarray, f: int, t_s: float, lid: np.ndarray, surfaces: tuple,
-    centres: np.ndarray,
-    radii: np.ndarray, enclose: int, track: tuple, guidance: tuple, work: tuple,
-) -> tuple[int, bool, np.ndarray, int, np.ndarray, float]:  # fmt: skip
-    """One LiDAR frame: sense, bound, estimate, decide. Returns the number of points seen,
-    whether any was, the measured centre, the guidance mode, r_cmd_ned and psi_cmd.
-    ``work`` is :func:`frame_work` of ``surfaces``."""
+    pts: np.ndarray, x: np.ndarray, v_ned: np.ndarray, t_s: float, enclose: int, track: tuple,
+    guidance: tuple, fp_work: tuple,
+) -> tuple[bool, np.ndarray, int, np.ndarray, float]:  # fmt: skip
+    """One LiDAR frame after sensing: bound the points ``pts`` (n, 3) the LiDAR returned,
+    estimate, decide. Returns whether any point was seen, the measured centre, the guidance
+    mode, r_cmd_ned and psi_cmd. ``fp_work`` is :func:`farthest_pair_work` of enough points."""
     xh, P, meta, F, Q, R, period_s, init_first, update_first, delay = track
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
-    pts = _sense(x, f, surfaces, centres, radii, lid, work[0])
     seen = pts.shape[0] > 0
     centre, radius = np.zeros(3), 0.0
     if seen:
-        centre, radius = bounding_sphere(pts, enclose, work[1])
+        centre, radius = bounding_sphere(pts, enclose, fp_work)
     track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first,
                update_first)  # fmt: skip
     mode, r_cmd, psi_cmd = guidance_step(
         algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
         seen, centre, radius, d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip
-    return pts.shape[0], seen, centre, mode, r_cmd, psi_cmd
+    return seen, centre, mode, r_cmd, psi_cmd
 
 
 @njit
@@ -138,8 +137,9 @@ def run_frames(
         k0 = f * spf
         t_s = k0 * dt
         v_ned = velocity_ned(x)
-        n_seen, seen, centre, mode, r_cmd, psi_cmd = frame_step(
-            x, v_ned, f, t_s, lid, surfaces, centres, radii, enclose, track, guidance, work
+        pts = sense(x, f, surfaces, centres, radii, lid, work[0])
+        seen, centre, mode, r_cmd, psi_cmd = frame_step(
+            pts, x, v_ned, t_s, enclose, track, guidance, work[1]
         )
         row = frames[f]
         copy_into(row[0:3], r_cmd)
@@ -149,7 +149,7 @@ def run_frames(
             row[16] = meta[M_RADIUS] + d_sm
         if seen:
             copy_into(row[13:16], centre)
-        row[17], row[18] = n_seen, mode
+        row[17], row[18] = pts.shape[0], mode
         if (
             stop_at_goal and mode != AVOID and f > 0
             and math.sqrt(np.sum((x[0:3] - goal) ** 2)) <= tol_m

@@ -27,7 +27,7 @@ from hexavoid.guidance.options import Algorithm, GuidanceParams
 from hexavoid.jit import jit_enabled
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.loop import _sense, build_obstacles, loop_inputs, run_frames, simulate
+from hexavoid.sim.loop import build_obstacles, loop_inputs, run_frames, sense, simulate
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
 from hexavoid.vehicle.dynamics import velocity_ned
 
@@ -84,7 +84,7 @@ def compile_half(half: str) -> None:
     xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = track
     centre = np.zeros(3)
     if half == "perception":
-        pts = _sense(x, 0, surfaces, centres, radii, lid, work[0])
+        pts = sense(x, 0, surfaces, centres, radii, lid, work[0])
         bounding_sphere(pts, enclose, work[1])
         track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
     elif half == "guidance":
