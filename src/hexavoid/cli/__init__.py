@@ -6,6 +6,7 @@ stderr for a user's mistake (never a traceback); 1 for an internal error.
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import click
@@ -15,22 +16,31 @@ from hexavoid.errors import UserError
 __all__ = ["main", "cli", "entry"]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+_COMMANDS = ("run", "campaign", "paper", "bench")  # each a module of this package
+
+
+class _LazyGroup(click.Group):
+    """Imports a command's module only when that command runs (or help lists them all): the
+    commands' imports differ by a third of a second, which a short run would pay every time."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(_COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in _COMMANDS:
+            return None
+        command: click.Command = importlib.import_module(f"hexavoid.cli.{cmd_name}").command
+        return command
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="hexavoid")
 def cli() -> None:
     """LiDAR-based collision avoidance of a hexacopter (Park & Cho 2020), faithful and measured."""
 
 
-def _register() -> None:
-    from hexavoid.cli import bench, campaign, paper, run
-
-    for module in (run, campaign, paper, bench):
-        cli.add_command(module.command)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
-    _register()
     try:
         cli.main(args=argv, prog_name="hexavoid", standalone_mode=False)
     except click.exceptions.Exit as ex:
