@@ -1,4 +1,4 @@
-"""The cold compile on two cores: the helper's half is loaded, not compiled again, here."""
+"""The cold compile on two cores: what the helper compiled is loaded here, not compiled again."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from hexavoid.jit import jit_enabled
-from hexavoid.sim.warmup import compile_half
+from hexavoid.sim.warmup import compile_part
 
 _PROBE = """
 import json
@@ -30,23 +30,25 @@ print(json.dumps({name: [len(k.stats.cache_hits), len(k.stats.cache_misses)]
 
 
 @pytest.mark.skipif(not jit_enabled(), reason="compiles")
-def test_a_cold_warm_up_loads_the_helpers_half_from_the_cache(tmp_path: Path) -> None:
+def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     run = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
                          text=True, check=True, timeout=600)  # fmt: skip
     stats = json.loads(run.stdout.strip().splitlines()[-1])
-    hit, miss = [1, 0], [0, 1]
-    # compiled by the helper process, loaded here
-    assert stats["sense"] == stats["bounding_sphere"] == stats["track_step"] == hit
-    # compiled here, the frame loop last
-    assert stats["guidance_step"] == stats["fly"] == miss
-    assert stats["frame_step"] == stats["run_frames"] == miss
+    hit, miss, untouched = [1, 0], [0, 1], [0, 0]
+    # compiled by the helper process (perception, then the frame), loaded here; the bounding
+    # sphere comes inside the frame's machine code
+    assert stats["sense"] == stats["frame_step"] == hit
+    assert stats["bounding_sphere"] == untouched
+    # compiled here (decision, flight), the frame loop last
+    assert stats["track_step"] == stats["guidance_step"] == stats["fly"] == miss
+    assert stats["run_frames"] == miss
     # the next process loads everything
     again = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
                            text=True, check=True, timeout=600)  # fmt: skip
     assert json.loads(again.stdout.strip().splitlines()[-1])["run_frames"] == hit
 
 
-def test_an_unknown_half_is_refused() -> None:
-    with pytest.raises(ValueError, match="unknown half"):
-        compile_half("dynamics")
+def test_an_unknown_part_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown part"):
+        compile_part("dynamics")

@@ -5,10 +5,11 @@ Numba compiles a kernel at its first call and caches the machine code on disk
 means the workers load the cache instead of all compiling at once, and a benchmark that
 calls it first times warm code only.
 
-On a cold cache the compile is split over two cores: a helper process compiles the
-perception and estimation kernels while this one compiles guidance and the vehicle; the
-frame loop that calls them all is compiled last and loads both halves from the cache (the
-cache keeps each kernel's LLVM bitcode, so the caller inlines them as if compiled here).
+On a cold cache the compile is split over two cores (:func:`compile_part`): a helper process
+compiles the perception kernels while this one compiles the filter and guidance, then the
+helper compiles the frame on them while this one compiles the 100 Hz flight; the frame loop
+comes last. Each caller loads what the other process compiled from the cache, which keeps
+each kernel's LLVM bitcode, so that it inlines it as if it had been compiled here.
 """
 
 from __future__ import annotations
@@ -27,11 +28,20 @@ from hexavoid.guidance.options import Algorithm, GuidanceParams
 from hexavoid.jit import jit_enabled
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.loop import build_obstacles, loop_inputs, run_frames, sense, simulate
+from hexavoid.sim.loop import (
+    build_obstacles,
+    frame_step,
+    loop_inputs,
+    run_frames,
+    sense,
+    simulate,
+)
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
 from hexavoid.vehicle.dynamics import velocity_ned
 
-__all__ = ["warm_up", "warm_up_scenario", "compile_half", "notice_if_slow", "COLD_NOTICE"]
+__all__ = [
+    "warm_up", "warm_up_scenario", "compile_part", "COMPILE_PARTS", "notice_if_slow", "COLD_NOTICE",
+]  # fmt: skip
 
 
 def warm_up_scenario(algorithm: Algorithm) -> Scenario:
@@ -72,29 +82,45 @@ def notice_if_slow(after_s: float, message: str) -> Iterator[None]:
         timer.join()  # the campaign's fork server forks after a warm-up: no stray thread
 
 
-def compile_half(half: str) -> None:
-    """Compile (or load) one half of the kernels that :func:`hexavoid.sim.loop.frame_step`
-    and :func:`hexavoid.sim.loop.run_frames` call, called with the argument types the loop
-    calls them with: ``"perception"`` (sensing, bounding sphere, filter) or ``"guidance"``
-    (guidance decision, 100 Hz flight). A call that drifted from the loop's would only make
-    the loop compile that kernel again itself: a slower cold start, the same results."""
+COMPILE_PARTS = ("perception", "decision", "flight", "frame")
+
+
+def compile_part(part: str) -> None:
+    """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
+    called with the argument types the loop calls them with: ``"perception"`` (sensing,
+    bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps) or
+    ``"frame"`` (:func:`hexavoid.sim.loop.frame_step`, which calls the first two). A call that
+    drifted from the loop's would only make the loop compile that kernel again itself: a
+    slower cold start, the same results."""
+    if part not in COMPILE_PARTS:
+        raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
     sc = warm_up_scenario(Algorithm.PROPOSED)
     x, spf, dt, vehicle, lid, surfaces, centres, _, radii, enclose, track, guidance, _, \
         states, wrenches, _, work = loop_inputs(sc, build_obstacles(sc))  # fmt: skip
     xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = track
     centre = np.zeros(3)
-    if half == "perception":
-        pts = sense(x, 0, surfaces, centres, radii, lid, work[0])
-        bounding_sphere(pts, enclose, work[1])
+    if part == "perception":
+        bounding_sphere(sense(x, 0, surfaces, centres, radii, lid, work[0]), enclose, work[1])
+    elif part == "decision":
         track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
-    elif half == "guidance":
         algorithm, opts, goal, d_sm, hold_s, memory = guidance
         guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), xh, True, 1.0, True, centre,
                       1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
+    elif part == "flight":
         veh, ctl, B, B_pinv = vehicle
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, dt, states[0:spf], wrenches[0:spf])
     else:
-        raise ValueError(f"unknown half {half!r}: 'perception' or 'guidance'")
+        pts = sense(x, 0, surfaces, centres, radii, lid, work[0])
+        frame_step(pts, x, velocity_ned(x), 0.0, enclose, track, guidance, work[1])
+
+
+_HELPER = """
+import sys
+from hexavoid.sim.warmup import compile_part
+compile_part("perception")
+if sys.stdin.read(1):  # the decision part is in the cache: the frame can be compiled
+    compile_part("frame")
+"""
 
 
 def _cache_is_cold() -> bool:
@@ -108,14 +134,19 @@ def _cache_is_cold() -> bool:
 
 
 def _compile_on_two_cores() -> None:
-    helper = subprocess.Popen(
-        [sys.executable, "-c",
-         "from hexavoid.sim.warmup import compile_half; compile_half('perception')"],
-        stdin=subprocess.DEVNULL,
-    )  # fmt: skip
+    """A helper process compiles perception and then the frame; this one compiles the
+    decision, tells the helper, and compiles the flight; the frame loop comes after both."""
+    helper = subprocess.Popen([sys.executable, "-c", _HELPER], stdin=subprocess.PIPE)
+    assert helper.stdin is not None
     try:
-        compile_half("guidance")
-    finally:
+        compile_part("decision")
+        with contextlib.suppress(BrokenPipeError):  # a helper that died: the loop compiles it
+            helper.stdin.write(b"1")
+            helper.stdin.close()
+        compile_part("flight")
+    finally:  # after a failure here the helper reads the end of its input and stops
+        with contextlib.suppress(BrokenPipeError):
+            helper.stdin.close()
         helper.wait()
 
 
