@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import click
@@ -124,9 +125,13 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
     ]  # fmt: skip
     if plots:
         from hexavoid.plots.compare import plot_compare_separation, plot_compare_trajectories
+        from hexavoid.plots.render import render
 
-        plot_compare_trajectories([sim2["proposed"], sim2["baseline"]], out / "sim2-compare.png")
-        plot_compare_separation(list(sim2.values()), out / "sim2-separation.png")
+        render([
+            (partial(plot_compare_trajectories, [sim2["proposed"], sim2["baseline"]]),
+             out / "sim2-compare.png"),
+            (partial(plot_compare_separation, list(sim2.values())), out / "sim2-separation.png"),
+        ])  # fmt: skip
     click.echo("Variants", err=True)
     ablations = [
         (scen, change, _run(scen, sets, out / "variants" / f"{scen}-{i}", False))
