@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -38,6 +39,7 @@ __all__ = [
     "simulate",
     "build_obstacles",
     "loop_inputs",
+    "LoopInputs",
     "run_frames",
     "sense",
     "frame_step",
@@ -179,26 +181,43 @@ def guidance_state(gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float) ->
             gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
 
 
-def _start_state(sc: Scenario) -> np.ndarray:
-    """The UAV's state at t = 0: at rest at its start position and yaw."""
-    x = np.zeros(N_STATE)
-    x[0:3] = sc.uav.position_ned_m
-    x[8] = math.radians(sc.uav.yaw_deg)
-    return x
+class LoopInputs(NamedTuple):
+    """The arguments of :func:`run_frames`, in order (``run_frames(*inputs)``)."""
+
+    x: np.ndarray  # the UAV's state at t = 0, overwritten by the run
+    spf: int
+    dt: float
+    vehicle: tuple
+    lid: np.ndarray
+    surfaces: tuple
+    centres: np.ndarray
+    velocities: np.ndarray
+    radii: np.ndarray
+    enclose: int
+    track: tuple
+    guidance: tuple
+    stop: tuple
+    states: np.ndarray
+    wrenches: np.ndarray
+    frames: np.ndarray
+    work: tuple
 
 
-def loop_inputs(sc: Scenario, obstacles: list[Obstacle]) -> tuple:
-    """The arguments of :func:`run_frames` for ``sc``: the packed parameters, the obstacles'
-    centres and velocities at every frame, and the output arrays, filled with NaN."""
+def loop_inputs(sc: Scenario, obstacles: list[Obstacle]) -> LoopInputs:
+    """The arguments of :func:`run_frames` for ``sc``: the UAV at rest at its start, the packed
+    parameters, the obstacles' centres and velocities at every frame, and the output arrays,
+    filled with NaN."""
     gp = sc.guidance
     dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
     n_frames = n_total // spf
-    x = _start_state(sc)
+    x = np.zeros(N_STATE)
+    x[0:3] = sc.uav.position_ned_m
+    x[8] = math.radians(sc.uav.yaw_deg)
     t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
     centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
     velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
     surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
-    return (
+    return LoopInputs(
         x, spf, dt,
         (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
          allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle)),
@@ -218,20 +237,20 @@ def simulate(sc: Scenario) -> SimResult:
     wall0 = time.perf_counter()
     gp, dt, spf = sc.guidance, sc.controller.dt_s, sc.steps_per_frame
     obstacles = build_obstacles(sc)
+    inputs = loop_inputs(sc, obstacles)
     # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
     notes = [
         f"the UAV starts inside obstacle {i}: contact from t = 0"
         for i, ob in enumerate(obstacles)
-        if ob.surface_distance(_start_state(sc)[0:3], 0.0) == 0.0
+        if ob.surface_distance(inputs.x[0:3], 0.0) == 0.0
     ]
-    inputs = loop_inputs(sc, obstacles)
-    states, wrenches, frames = inputs[13:16]
     status, k_end = run_frames(*inputs)
     exit_status = (ExitStatus.TIME_LIMIT, ExitStatus.GOAL_REACHED, ExitStatus.DIVERGED)[status]
     if exit_status is ExitStatus.DIVERGED:
         t_div = (k_end - spf) * dt
         notes.append(f"state diverged between t={t_div:.2f} s and t={k_end * dt:.2f} s")
-    trace = assemble_trace(obstacles, states[:k_end], wrenches[:k_end], frames, spf, dt)
+    trace = assemble_trace(obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
+                           inputs.frames, spf, dt)  # fmt: skip
     return SimResult(
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,

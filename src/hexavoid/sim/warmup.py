@@ -95,23 +95,23 @@ def compile_part(part: str) -> None:
     if part not in COMPILE_PARTS:
         raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
     sc = warm_up_scenario(Algorithm.PROPOSED)
-    x, spf, dt, vehicle, lid, surfaces, centres, _, radii, enclose, track, guidance, _, \
-        states, wrenches, _, work = loop_inputs(sc, build_obstacles(sc))  # fmt: skip
-    xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = track
-    centre = np.zeros(3)
-    if part == "perception":
-        bounding_sphere(sense(x, 0, surfaces, centres, radii, lid, work[0]), enclose, work[1])
+    a = loop_inputs(sc, build_obstacles(sc))
+    x, centre = a.x, np.zeros(3)
+    if part in ("perception", "frame"):
+        pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0])
+        if part == "perception":
+            bounding_sphere(pts, a.enclose, a.work[1])
+        else:
+            frame_step(pts, x, velocity_ned(x), 0.0, a.enclose, a.track, a.guidance, a.work[1])
     elif part == "decision":
+        xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = a.track
         track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
-        algorithm, opts, goal, d_sm, hold_s, memory = guidance
+        algorithm, opts, goal, d_sm, hold_s, memory = a.guidance
         guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), xh, True, 1.0, True, centre,
                       1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
-    elif part == "flight":
-        veh, ctl, B, B_pinv = vehicle
-        fly(x, centre, 0.0, ctl, veh, B, B_pinv, dt, states[0:spf], wrenches[0:spf])
     else:
-        pts = sense(x, 0, surfaces, centres, radii, lid, work[0])
-        frame_step(pts, x, velocity_ned(x), 0.0, enclose, track, guidance, work[1])
+        veh, ctl, B, B_pinv = a.vehicle
+        fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
 
 
 _HELPER = """
