@@ -114,6 +114,8 @@ def proposed_decision(
     speed = math.sqrt(np.sum(v_uav**2))
     if speed >= opts[G_ZERO_V]:
         best = closest_to_velocity(cands, keep, r_uav, v_uav)
-    else:  # OPEN-POINTS 15: the first kept candidate, or the one farthest from the track
-        best = _first_best(keep, clearance if opts[G_ZV_FIRST] < 0.5 else np.zeros(m))
+    elif opts[G_ZV_FIRST] > 0.5:  # OPEN-POINTS 15: the first kept candidate
+        best = _first_best(keep, np.zeros(m))
+    else:  # OPEN-POINTS 15: the kept candidate farthest from the predicted track
+        best = _first_best(keep, clearance)
     return AVOID, cands[best].copy(), t_a
