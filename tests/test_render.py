@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 from pathlib import Path
 
 import pytest
@@ -40,3 +41,16 @@ def test_a_figure_that_cannot_be_written_is_a_user_error(tmp_path: Path) -> None
                  [(_write_pid, tmp_path / "b.txt"), (_write_pid, blocker / "a.txt")]):  # fmt: skip
         with pytest.raises(UserError, match="cannot write"):
             render(jobs)
+
+
+def test_with_another_thread_running_everything_is_drawn_here(tmp_path: Path) -> None:
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        paths = [tmp_path / f"{k}.txt" for k in range(3)]
+        assert render([(_write_pid, p) for p in paths]) == paths
+        assert {int(p.read_text()) for p in paths} == {os.getpid()}
+    finally:
+        stop.set()
+        other.join()

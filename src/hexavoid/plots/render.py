@@ -1,13 +1,15 @@
 """Drawing several figures at once: each in a forked child process, on all cores.
 
-matplotlib draws on one core, and a run's figures take longer than the run itself. Where
-the platform forks, :func:`render` draws every figure but the last in a child process that
-inherits the data (nothing is pickled), and the last one here; elsewhere it draws them in turn.
+matplotlib draws on one core, and a run's figures take longer than the run itself. Where the
+platform forks and this process runs no other thread, :func:`render` draws every figure but
+the last in a child process that inherits the data (nothing is pickled), and the last one
+here; elsewhere it draws them in turn.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import threading
 import traceback
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
@@ -27,7 +29,7 @@ def render(jobs: Sequence[tuple[Draw, Path]]) -> list[Path]:
     A figure that cannot be written raises :class:`~hexavoid.errors.UserError`; any other
     failure of a child raises RuntimeError with the child's traceback.
     """
-    if len(jobs) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+    if len(jobs) < 2 or not _can_fork():
         for draw, path in jobs:
             _draw(draw, path)
         return [path for _, path in jobs]
@@ -46,6 +48,12 @@ def render(jobs: Sequence[tuple[Draw, Path]]) -> list[Path]:
     for kind, message in filter(None, failures):
         raise UserError(message) if kind == "user" else RuntimeError(message)
     return [path for _, path in jobs]
+
+
+def _can_fork() -> bool:
+    """Forking is safe here: the platform forks and this process runs no other thread (a
+    thread's lock held at the fork, a Dask client's say, would stay held in the child)."""
+    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
 def _outcome(child: BaseProcess, receive: Connection) -> tuple[str, str] | None:
