@@ -135,8 +135,11 @@ def _cache_is_cold() -> bool:
 
 def _compile_on_two_cores() -> None:
     """A helper process compiles perception and then the frame; this one compiles the
-    decision, tells the helper, and compiles the flight; the frame loop comes after both."""
-    helper = subprocess.Popen([sys.executable, "-c", _HELPER], stdin=subprocess.PIPE)
+    decision, tells the helper, and compiles the flight; the frame loop comes after both.
+    The helper is silent: if it fails, the loop compiles what is missing here (slower only),
+    and a user sees no traceback that is not theirs."""
+    helper = subprocess.Popen([sys.executable, "-c", _HELPER], stdin=subprocess.PIPE,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     assert helper.stdin is not None
     try:
         compile_part("decision")
