@@ -20,8 +20,11 @@ from hexavoid.guidance.command import guidance_step
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.loop import sense, frame_step, run_frames
-from hexavoid.sim.warmup import warm_up
-warm_up(notice_after_s=3600.0)
+import hexavoid.sim.warmup as warmup
+import sys
+if sys.argv[1:] == ["failing-helper"]:
+    warmup._HELPER = "raise SystemExit(3)"
+warmup.warm_up(notice_after_s=3600.0)
 kernels = dict(sense=sense, bounding_sphere=bounding_sphere, track_step=track_step,
                guidance_step=guidance_step, fly=fly, frame_step=frame_step, run_frames=run_frames)
 print(json.dumps({name: [len(k.stats.cache_hits), len(k.stats.cache_misses)]
@@ -47,6 +50,16 @@ def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
     again = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
                            text=True, check=True, timeout=600)  # fmt: skip
     assert json.loads(again.stdout.strip().splitlines()[-1])["run_frames"] == hit
+
+
+@pytest.mark.skipif(not jit_enabled(), reason="compiles")
+def test_a_helper_that_fails_only_costs_time(tmp_path: Path) -> None:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    run = subprocess.run([sys.executable, "-c", _PROBE, "failing-helper"], env=env,
+                         capture_output=True, text=True, check=True, timeout=600)  # fmt: skip
+    stats = json.loads(run.stdout.strip().splitlines()[-1])
+    assert stats["frame_step"] == stats["run_frames"] == [0, 1]  # all compiled here
+    assert "Traceback" not in run.stderr
 
 
 def test_an_unknown_part_is_refused() -> None:
