@@ -17,6 +17,7 @@ import pytest
 from hexavoid.bench import (
     _frame_times_s,
     closed_loop,
+    command_walls,
     frame_latency,
     machine,
     rotorpy_dynamics,
@@ -74,7 +75,19 @@ def test_rotorpy_comparison_is_null_without_the_extra() -> None:
 def test_bench_json_document_and_table(capsys: pytest.CaptureFixture[str]) -> None:
     """The whole bench at tiny sizes: a fresh 2-scenario campaign on the process pool and the
     reference path in a NUMBA_DISABLE_JIT=1 subprocess included."""
-    argv = ["bench", "--json", "--points", "150", "--frames", "2", "--mc-n", "2", "--repeats", "1"]
+    argv = [
+        "bench",
+        "--json",
+        "--points",
+        "150",
+        "--frames",
+        "2",
+        "--mc-n",
+        "2",
+        "--repeats",
+        "1",
+        "--no-commands",
+    ]
     assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     assert {"machine", "closed_loop_realtime_factor", "frame_latency_ms", "mc500_wall_s",
@@ -90,5 +103,14 @@ def test_bench_json_document_and_table(capsys: pytest.CaptureFixture[str]) -> No
     assert ref["frames"] > 0.0
     if doc["dynamics_vs_rotorpy"] is None:
         assert "dynamics_vs_rotorpy" in doc["notes"]
+    assert doc["commands_wall_s"] is None
     text = _table(doc)
-    assert doc["machine"]["cpu"] in text and "150 points" in text
+    assert doc["machine"]["cpu"] in text and "150 points" in text and "not timed" in text
+
+
+def test_the_commands_are_timed_in_fresh_processes() -> None:
+    """Real ``python -m hexavoid.cli`` processes; the cold run is left out (it compiles)."""
+    walls = command_walls(mc_n=2, cold=False)
+    assert set(walls) == {"run_sim2_warm", "run_sim2_warm_no_plots", "campaign_sim3",
+                          "campaign_sim3_no_plots"}  # fmt: skip
+    assert all(w > 0.0 for w in walls.values())

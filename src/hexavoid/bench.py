@@ -41,7 +41,7 @@ from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_
 from hexavoid.world.obstacles import sphere_surface_points
 
 __all__ = ["machine", "closed_loop", "frame_latency", "campaign_wall", "reference_speedup",
-           "rotorpy_dynamics", "run_all", "FRAME_CLOUD"]  # fmt: skip
+           "rotorpy_dynamics", "command_walls", "run_all", "FRAME_CLOUD"]  # fmt: skip
 
 FRAME_POINTS = (1000, 10000, 100000)  # cloud sizes of the frame latency
 FRAME_CLOUD = (
@@ -146,6 +146,30 @@ def campaign_wall(n: int = 500, workers: int | None = None, spec: str = "sim3") 
     return {"spec": spec, "n": n, "workers": workers, "wall_s": wall_s}
 
 
+def command_walls(mc_n: int = 500, cold: bool = True) -> dict[str, float]:
+    """Wall time [s] of the goals' commands, each in a fresh ``python -m hexavoid.cli``
+    process: ``run sim2`` from a cold JIT cache (an empty ``NUMBA_CACHE_DIR``, when ``cold``)
+    and warm, with and without its figures, and ``campaign sim3 --n mc_n`` on all cores, with
+    and without its figures."""
+    walls: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="hexavoid-bench-") as tmp:
+
+        def wall(name: str, args: list[str], env: dict[str, str] | None = None) -> None:
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "hexavoid.cli", *args, "--out", f"{tmp}/{name}"],
+                           env=env, capture_output=True, check=True)  # fmt: skip
+            walls[name] = time.perf_counter() - t0
+
+        if cold:
+            wall("run_sim2_cold", ["run", "sim2"], {**os.environ, "NUMBA_CACHE_DIR": f"{tmp}/jit"})
+        wall("run_sim2_warm", ["run", "sim2"])
+        wall("run_sim2_warm_no_plots", ["run", "sim2", "--no-plots"])
+        campaign = ["campaign", "sim3", "--n", str(mc_n), "--no-progress"]
+        wall("campaign_sim3", campaign)
+        wall("campaign_sim3_no_plots", [*campaign, "--no-plots"])
+    return walls
+
+
 def _workloads(duration_s: float, frame_points: int, frames: int, repeats: int) -> dict[str, Any]:
     """Best wall times [s] of the short Sim II and of the frame pipeline, whichever path."""
     sc = load_scenario("sim2", [f"duration_s={duration_s}", "guidance.stop_rule=duration"])
@@ -212,9 +236,10 @@ def rotorpy_dynamics(sim_s: float = 2.0, repeats: int = 3) -> dict[str, Any] | N
             "rotorpy_over_hexavoid": theirs / ours, "rotorpy": version("rotorpy")}  # fmt: skip
 
 
-def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200,
-            mc_n: int = 500, repeats: int = 7) -> dict[str, Any]:  # fmt: skip
-    """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document)."""
+def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200, mc_n: int = 500,
+            repeats: int = 7, commands: bool = True) -> dict[str, Any]:  # fmt: skip
+    """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document); the commands'
+    wall times (:func:`command_walls`, half a minute) only with ``commands``."""
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
     mc = campaign_wall(n=mc_n)  # from a fresh start: the workers' server starts too
@@ -237,5 +262,6 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200,
                              "speedup": mc_one["wall_s"] / mc_all["wall_s"]},
         "reference_speedup": reference_speedup(repeats=max(1, repeats // 2)),
         "dynamics_vs_rotorpy": rotor,
+        "commands_wall_s": command_walls(mc_n) if commands else None,
         "notes": notes,
     }  # fmt: skip

@@ -10,7 +10,9 @@ import click
 __all__ = ["command"]
 
 _GOALS = {"closed_loop": ">= 2000x", "10000": "<= 1 ms", "100000": "<= 5 ms",
-          "mc": "<= 2 s (n=500, 2 cores)", "scaling": "x1.8 from 1 to 2 workers"}  # fmt: skip
+          "mc": "<= 2 s (n=500, 2 cores)", "scaling": "x1.8 from 1 to 2 workers",
+          "run_sim2_cold": "<= 15 s", "run_sim2_warm": "<= 2 s",
+          "campaign_sim3": "<= 2 s (n=500, 2 cores)"}  # fmt: skip
 
 
 def _table(r: dict[str, Any]) -> str:
@@ -46,6 +48,13 @@ def _table(r: dict[str, Any]) -> str:
         lines.append(f"dynamics per simulated second  {rot['hexavoid_s_per_sim_s'] * 1e3:.3f} ms, "
                      f"RotorPy {rot['rotorpy']} {rot['rotorpy_s_per_sim_s'] * 1e3:.1f} ms "
                      f"({rot['rotorpy_over_hexavoid']:.0f}x)")  # fmt: skip
+    walls = r["commands_wall_s"]
+    if walls is None:
+        lines.append("commands                  not timed (--no-commands)")
+    else:
+        for name, wall_s in walls.items():
+            goal = f"   goal {_GOALS[name]}" if name in _GOALS else ""
+            lines.append(f"command {name:<24} {wall_s:6.2f} s wall{goal}")
     return "\n".join(lines)
 
 
@@ -74,11 +83,16 @@ def _table(r: dict[str, Any]) -> str:
 )
 @click.option("--repeats", type=click.IntRange(min=1), default=7, show_default=True,
               help="Repeats of each timed run (the best counts).")  # fmt: skip
-def command(as_json: bool, points: tuple[int, ...], frames: int, mc_n: int, repeats: int) -> None:
+@click.option("--commands/--no-commands", default=True, show_default=True,
+              help="Also time the goals' commands, each in a fresh process: `run sim2` cold "
+                   "and warm, `campaign sim3 --n MC_N` (about half a minute).")  # fmt: skip
+def command(as_json: bool, points: tuple[int, ...], frames: int, mc_n: int, repeats: int,
+            commands: bool) -> None:  # fmt: skip
     """Measure the closed-loop real-time factor, the per-frame latency, the Monte Carlo wall
-    time, the speed-up over the reference (uncompiled) path and RotorPy's dynamics cost."""
+    time, the speed-up over the reference (uncompiled) path, RotorPy's dynamics cost and the
+    wall time of the commands the goals name."""
     from hexavoid.bench import FRAME_POINTS, run_all
 
     result = run_all(points=points or FRAME_POINTS, frames=frames, mc_n=mc_n,
-                     repeats=repeats)  # fmt: skip
+                     repeats=repeats, commands=commands)  # fmt: skip
     click.echo(json.dumps(result, indent=2) if as_json else _table(result))
