@@ -155,10 +155,14 @@ def command_walls(mc_n: int = 500, cold: bool = True) -> dict[str, float]:
     with tempfile.TemporaryDirectory(prefix="hexavoid-bench-") as tmp:
 
         def wall(name: str, args: list[str], env: dict[str, str] | None = None) -> None:
+            argv = [*args, "--out", f"{tmp}/{name}"]
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "hexavoid.cli", *args, "--out", f"{tmp}/{name}"],
-                           env=env, capture_output=True, check=True)  # fmt: skip
+            run = subprocess.run([sys.executable, "-m", "hexavoid.cli", *argv], env=env,
+                                 capture_output=True, text=True)  # fmt: skip
             walls[name] = time.perf_counter() - t0
+            if run.returncode != 0:
+                raise RuntimeError(f"hexavoid {' '.join(argv)}: exit {run.returncode}: "
+                                   f"{run.stderr.strip()[-400:]}")  # fmt: skip
 
         if cold:
             wall("run_sim2_cold", ["run", "sim2"], {**os.environ, "NUMBA_CACHE_DIR": f"{tmp}/jit"})
