@@ -47,7 +47,7 @@ def tangent_circle(
 
 
 @njit
-def _cross(a: np.ndarray, b: tuple) -> tuple[float, float, float]:
+def _cross(a: np.ndarray, b: np.ndarray | tuple) -> tuple[float, float, float]:
     """``a x b`` of two 3-vectors."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 

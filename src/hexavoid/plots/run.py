@@ -51,12 +51,10 @@ _KINEMATICS = (
 
 def plot_run(result: SimResult, out_dir: Path) -> list[Path]:
     """Write the run's figures under ``out_dir`` (created) and return their paths."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     jobs = [(_trajectory, "trajectory_3d.png"), (_states, "uav_states.png")]
     if has_obstacle(result.trace):
         jobs.append((_estimates, "estimates.png"))
-    return render([(partial(draw, result), out_dir / name) for draw, name in jobs])
+    return render([(partial(draw, result), Path(out_dir) / name) for draw, name in jobs])
 
 
 def _title(result: SimResult, what: str) -> str:
