@@ -10,6 +10,7 @@ import pyarrow.dataset as ds
 import pytest
 
 from hexavoid.cli import main
+from pngcheck import assert_png
 
 SETS = ["--set", "base.duration_s=12"]
 
@@ -31,7 +32,7 @@ def test_campaign_writes_summary_runs_and_figures(tmp_path):
     assert rows.num_rows == 6 * 3  # one per scenario and algorithm
     assert json.loads(done.stdout.splitlines()[0])["n_scenarios"] == 6
     for name in ("separation_all.png", "min_separation.png"):
-        assert (out / "figures" / name).read_bytes()[:4] == b"\x89PNG"
+        assert_png(out / "figures" / name, min_width_px=800, min_height_px=500)
     # not a terminal: plain progress lines, no bar
     assert "sim3: 6/6 scenarios (100.0 %)" in done.stderr and "\r" not in done.stderr
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
@@ -13,8 +12,7 @@ from hexavoid.plots.run import plot_run
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import load_scenario
-
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+from pngcheck import assert_png
 
 
 @pytest.fixture(scope="module")
@@ -24,17 +22,6 @@ def runs() -> dict[str, SimResult]:
         "sim2": simulate(load_scenario("sim2")),
         "sim2_baseline": simulate(load_scenario("sim2", ["guidance.algorithm=baseline"])),
     }
-
-
-def assert_png(path: Path) -> None:
-    """A real PNG of a readable size that is not a blank canvas."""
-    assert path.read_bytes()[:8] == PNG_SIGNATURE
-    pixels = mpimg.imread(path)
-    height, width = pixels.shape[:2]
-    assert width >= 1000 and height >= 700, (width, height)
-    rgba = (pixels * 255).astype(np.uint8).reshape(-1, pixels.shape[-1])
-    packed = rgba[:, :3].astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], dtype=np.uint32)
-    assert np.unique(packed).size > 50  # drawn content, not a blank canvas
 
 
 @pytest.mark.parametrize("name", ["sim1", "sim2_baseline"])

@@ -6,6 +6,7 @@ stderr for a user's mistake (never a traceback); 1 for an internal error.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import sys
 
@@ -57,10 +58,16 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
-
-
 def entry() -> None:
-    """Console-script wrapper of :func:`main`."""
-    sys.exit(main())
+    """Console-script wrapper of :func:`main`.
+
+    What the command left alive (numba's loaded code, matplotlib's caches) is frozen out of the
+    garbage collector before the interpreter's teardown, which would otherwise spend a sixth of a
+    second collecting it; atexit handlers and buffered output are unaffected."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    entry()

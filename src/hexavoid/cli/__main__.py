@@ -1,7 +1,5 @@
 """``python -m hexavoid.cli``."""
 
-import sys
+from hexavoid.cli import entry
 
-from hexavoid.cli import main
-
-sys.exit(main())
+entry()

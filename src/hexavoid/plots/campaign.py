@@ -22,6 +22,7 @@ from hexavoid.plots.style import (
     draw_safety_margin,
     new_figure,
     save_figure,
+    set_title,
 )
 
 __all__ = ["plot_campaign", "MAX_LINES"]
@@ -35,7 +36,7 @@ def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
     shown = min(n, MAX_LINES)
     table = store.read(["separation_m", "collided"], shown)
     algos = [a.value for a in spec.algorithms]
-    fig = new_figure(5.0 * len(algos), 4.0)
+    fig = new_figure(5.0 * len(algos), 4.0, left_in=0.75, wspace=0.08)
     axes = fig.subplots(1, len(algos), sharex=True, sharey=True, squeeze=False)[0]
     dt = spec.series_period_s
     d_sm = spec.base.guidance.safety_margin_m
@@ -50,7 +51,7 @@ def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
         draw_safety_margin(ax, d_sm)
         ax.autoscale()
         ax.set_ylim(0.0, spec.base.lidar.range_m)  # the part of each encounter in sensing range
-        ax.set_title(f"{algo}: {len(series)} cases" + (f" (index < {shown})" if n > shown else ""))
+        set_title(ax, f"{algo}: {len(series)} cases" + (f" (index < {shown})" if n > shown else ""))
         ax.set_xlabel("t [s]")
         ax.legend(loc="upper right")
     axes[0].set_ylabel("distance to obstacle surface [m] (red: contact)")
@@ -61,7 +62,7 @@ def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
     """Empirical CDF of each run's minimum separation, one curve per algorithm."""
     spec = store.spec
     table = store.read(["min_separation_m"], n)
-    fig = new_figure(6.0, 4.0)
+    fig = new_figure(6.0, 4.0, top_in=0.2)
     ax = fig.subplots()
     for k, algo in enumerate(a.value for a in spec.algorithms):
         sub = table.filter(pc.equal(table.column("algorithm"), algo))

@@ -26,7 +26,8 @@ from hexavoid.plots.style import (
     ned_to_map,
     new_figure,
     save_figure,
-    trajectory_axes,
+    set_title,
+    trajectory_figure,
     view_box,
 )
 from hexavoid.sim.result import SimResult
@@ -53,8 +54,7 @@ def _label(result: SimResult) -> str:
 def plot_compare_trajectories(results: list[SimResult], path: Path) -> Path:
     """3-D view and map of every run's UAV path, the obstacle track and closest approaches."""
     name = _checked(results)
-    fig = new_figure(14.0, 6.5)
-    axes = trajectory_axes(fig)
+    fig, axes = trajectory_figure()
     scene = [map_of(r.trace) for r in results]
     goal = ned_to_map(results[0].goal_ned_m)
     scene.append(goal)
@@ -94,12 +94,12 @@ def plot_compare_trajectories(results: list[SimResult], path: Path) -> Path:
 def plot_compare_separation(results: list[SimResult], path: Path) -> Path:
     """Separation from the obstacle surface against time for every run, with d_sm."""
     name = _checked(results)
-    fig = new_figure(11.0, 5.5)
+    fig = new_figure(11.0, 5.5, right_in=2.9)
     ax = fig.subplots()
     for r, color in zip(results, RUN_COLORS, strict=False):
         draw_separation(ax, r, color, _label(r))
     for margin_m in sorted({r.safety_margin_m for r in results}):
         draw_safety_margin(ax, margin_m)
     legend_outside(ax)
-    ax.set_title(f"{name}: minimum distance between UAV and obstacle surface")
+    set_title(ax, f"{name}: minimum distance between UAV and obstacle surface")
     return save_figure(fig, path)

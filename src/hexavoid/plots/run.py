@@ -34,7 +34,8 @@ from hexavoid.plots.style import (
     ned_to_map,
     new_figure,
     save_figure,
-    trajectory_axes,
+    set_title,
+    trajectory_figure,
     view_box,
 )
 from hexavoid.sim.result import SimResult
@@ -66,8 +67,7 @@ def _trajectory(result: SimResult, path: Path) -> Path:
     t_s = tr["t_s"]
     uav = map_of(tr)
     goal = ned_to_map(result.goal_ned_m)
-    fig = new_figure(14.0, 6.5)
-    axes = trajectory_axes(fig)
+    fig, axes = trajectory_figure()
     scene = [uav, goal]
     if has_obstacle(tr):
         obs = map_of(tr, "obs_")
@@ -136,7 +136,7 @@ def _states(result: SimResult, path: Path) -> Path:
     tr, s = result.trace, result.summary
     t_s = tr["t_s"]
     deg = np.degrees
-    fig = new_figure(10.0, 14.0)
+    fig = new_figure(10.0, 14.0, right_in=2.5, top_in=0.85, hspace=0.25)
     ax_att, ax_rate, ax_sep, ax_speed, ax_vel = fig.subplots(5, 1, sharex=True)
     _lines(
         ax_att,
@@ -148,7 +148,7 @@ def _states(result: SimResult, path: Path) -> Path:
         },
         "angle [deg]",
     )
-    ax_att.set_title("(a) attitude")
+    set_title(ax_att, "(a) attitude")
     _lines(
         ax_rate,
         t_s,
@@ -159,7 +159,7 @@ def _states(result: SimResult, path: Path) -> Path:
         },
         "body rate [deg/s]",
     )
-    ax_rate.set_title("(b) body rates")
+    set_title(ax_rate, "(b) body rates")
     if has_obstacle(tr):
         draw_separation(ax_sep, result, UAV_COLOR, "separation from obstacle surface")
         draw_safety_margin(ax_sep, result.safety_margin_m)
@@ -172,16 +172,16 @@ def _states(result: SimResult, path: Path) -> Path:
             va="center",
             transform=ax_sep.transAxes,
         )
-    ax_sep.set_title("(c) minimum distance between UAV and obstacle surface")
+    set_title(ax_sep, "(c) minimum distance between UAV and obstacle surface")
     _lines(ax_speed, t_s, {"$|v|$": tr["speed_mps"]}, "speed [m/s]")
-    ax_speed.set_title("(d) absolute speed")
+    set_title(ax_speed, "(d) absolute speed")
     _lines(
         ax_vel,
         t_s,
         {"$u$": tr["u_body_mps"], "$v$": tr["v_body_mps"], "$w$": tr["w_body_mps"]},
         "body velocity [m/s]",
     )
-    ax_vel.set_title("(e) velocity, body frame")
+    set_title(ax_vel, "(e) velocity, body frame")
     for ax in (ax_att, ax_rate, ax_sep, ax_speed, ax_vel):
         mark_events(ax, s, label=ax is ax_sep)
     ax_sep.set_ylabel("separation [m]")
@@ -195,7 +195,7 @@ def _states(result: SimResult, path: Path) -> Path:
 def _estimates(result: SimResult, path: Path) -> Path:
     tr, s = result.trace, result.summary
     t_s = tr["t_s"]
-    fig = new_figure(15.0, 10.0)
+    fig = new_figure(15.0, 10.0, bottom_in=0.95, top_in=0.65, wspace=0.25, hspace=0.22)
     grid = fig.subplots(3, 3, sharex=True)
     letters = iter("abcdefghi")
     for row, axis in zip(grid, "xyz", strict=True):
@@ -220,12 +220,12 @@ def _estimates(result: SimResult, path: Path) -> Path:
             _limit_to_reference(ax, np.concatenate(reference), est, half_min)
             mark_events(ax, s, label=ax is grid[0, 0])
             symbol = f"${sym.format(a=axis)}$"
-            ax.set_title(f"({next(letters)}) {name} {symbol}")
+            set_title(ax, f"({next(letters)}) {name} {symbol}")
             ax.set_ylabel(f"{symbol} [{unit}]")
             ax.grid(True, alpha=0.3)
     for ax in grid[-1]:
         ax.set_xlabel("time [s]")
-    fig.legend(*grid[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=5)
+    fig.legend(*grid[0, 0].get_legend_handles_labels(), loc="lower center", ncol=5)
     fig.suptitle(_title(result, "obstacle state estimates (NED)"))
     return save_figure(fig, path)
 

@@ -25,9 +25,9 @@ from hexavoid.sim.result import SimResult
 __all__ = [
     "DPI", "UAV_COLOR", "OBSTACLE_COLOR", "AVOID_COLOR", "RUN_COLORS", "TrajectoryAxes",
     "new_figure", "save_figure", "has_obstacle", "ned_to_map", "map_of",
-    "index_at", "trajectory_axes", "draw_path", "draw_points", "draw_obstacle", "view_box",
+    "index_at", "trajectory_figure", "draw_path", "draw_points", "draw_obstacle", "view_box",
     "draw_obstacle_track", "draw_start_and_goal",
-    "apply_view", "clip_to_box", "legend_outside", "mark_events", "draw_separation",
+    "apply_view", "clip_to_box", "set_title", "legend_outside", "mark_events", "draw_separation",
     "draw_safety_margin",
 ]  # fmt: skip
 
@@ -45,8 +45,33 @@ _MIN_EXTENT_FRACTION = np.array([0.6, 0.6, 0.25])
 TrajectoryAxes = tuple[Axes3D, Axes]  # (3-D view, top-down map)
 
 
-def new_figure(width_in: float, height_in: float) -> Figure:
-    return Figure(figsize=(width_in, height_in), layout="constrained")
+def new_figure(
+    width_in: float,
+    height_in: float,
+    *,
+    left_in: float = 0.85,
+    right_in: float = 0.3,
+    bottom_in: float = 0.6,
+    top_in: float = 0.45,
+    wspace: float = 0.2,
+    hspace: float = 0.2,
+) -> Figure:
+    """A figure whose subplots fill it less fixed margins [in]; ``wspace`` and ``hspace`` are
+    the gaps between subplots as fractions of their mean width and height.
+
+    A fixed layout, not matplotlib's constrained one: that draws every figure twice to measure
+    it, half of a run's figure time. Each figure sets its margins for what stands outside its
+    axes (titles, labels, legends); the tests check that nothing reaches a figure's edge."""
+    fig = Figure(figsize=(width_in, height_in))
+    fig.subplots_adjust(
+        left=left_in / width_in,
+        right=1.0 - right_in / width_in,
+        bottom=bottom_in / height_in,
+        top=1.0 - top_in / height_in,
+        wspace=wspace,
+        hspace=hspace,
+    )
+    return fig
 
 
 def save_figure(fig: Figure, path: Path) -> Path:
@@ -76,8 +101,10 @@ def index_at(t_s: np.ndarray, time_s: float) -> int:
     return int(np.clip(np.searchsorted(t_s, time_s - 1e-9), 0, t_s.size - 1))
 
 
-def trajectory_axes(fig: Figure) -> TrajectoryAxes:
-    """A 3-D view (azimuth -60 deg, elevation 30 deg as the paper's Figure 9) and a map."""
+def trajectory_figure() -> tuple[Figure, TrajectoryAxes]:
+    """A 3-D view (azimuth -60 deg, elevation 30 deg as the paper's Figure 9) and a map, whose
+    legend stands right of it."""
+    fig = new_figure(14.0, 6.5, left_in=0.2, right_in=3.4, top_in=0.6, wspace=0.15)
     grid = fig.add_gridspec(1, 2, width_ratios=(1.5, 1.0))
     ax3: Axes3D = fig.add_subplot(grid[0], projection="3d")
     ax2 = fig.add_subplot(grid[1])
@@ -85,12 +112,13 @@ def trajectory_axes(fig: Figure) -> TrajectoryAxes:
     ax3.set_xlabel("East $y_{ned}$ [m]")
     ax3.set_ylabel("North $x_{ned}$ [m]")
     ax3.set_zlabel("Altitude $-z_{ned}$ [m]")
-    ax3.set_title("3-D view")
+    set_title(ax3, "3-D view")
     ax2.set_xlabel("East $y_{ned}$ [m]")
     ax2.set_ylabel("North $x_{ned}$ [m]")
-    ax2.set_title("Top-down view")
+    set_title(ax2, "Top-down view")
     ax2.grid(True, alpha=0.3)
-    return ax3, ax2
+    ax2.set_anchor("E")  # an equal-aspect map narrower than its slot stays by its legend
+    return fig, (ax3, ax2)
 
 
 def draw_path(axes: TrajectoryAxes, xyz_map: np.ndarray, **style: Any) -> None:
@@ -168,6 +196,13 @@ def apply_view(axes: TrajectoryAxes, box: tuple[np.ndarray, np.ndarray]) -> None
     for ax in (ax3.xaxis, ax3.yaxis, ax3.zaxis, ax2.xaxis, ax2.yaxis):
         ax.set_major_locator(MaxNLocator(nbins=6))
     legend_outside(ax2)
+
+
+def set_title(ax: Axes, title: str) -> None:
+    """``title`` at the top of ``ax``. Its height is given, which turns off matplotlib's search
+    for a place above any top-side tick labels (these figures have none); that search measures
+    every axis of the figure and took a sixth of the drawing time."""
+    ax.set_title(title, y=1.0)
 
 
 def legend_outside(ax: Axes) -> None:
