@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -86,3 +88,88 @@ def test_with_another_thread_running_everything_is_drawn_here(tmp_path: Path) ->
     finally:
         stop.set()
         other.join()
+
+
+_FIGURE_PROCESS = """
+import json, multiprocessing, os, sys, time
+from pathlib import Path
+from hexavoid.plots.render import figure_process
+
+out, mode = Path(sys.argv[1]), sys.argv[2]
+function = {"twice": "write_pid", "wait": "write_pid"}.get(mode, mode)
+try:
+    with figure_process("drawjobs", function) as draw:
+        if mode == "twice":
+            print(json.dumps({"pid": os.getpid(), "children": [draw(out / "a"), draw(out / "b")],
+                              "imported_here": "drawjobs" in sys.modules}))
+        elif mode == "wait":
+            print(json.dumps({"child": draw(out / "a")}), flush=True)
+            time.sleep(60)  # killed here
+        elif mode == "raise":
+            raise KeyError("the run failed")
+        else:
+            draw(out / "x")
+except Exception as err:
+    print(json.dumps({"error": type(err).__name__, "message": str(err),
+                      "children_left": len(multiprocessing.active_children())}))
+"""
+
+
+def _fresh_figure_process(out: Path, mode: str) -> subprocess.Popen[str]:
+    """A fresh interpreter running :func:`figure_process` on a job of :mod:`drawjobs`."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), *sys.path])}
+    return subprocess.Popen([sys.executable, "-c", _FIGURE_PROCESS, str(out), mode],
+                            stdout=subprocess.PIPE, text=True, env=env)  # fmt: skip
+
+
+def _figure_process_says(out: Path, mode: str) -> dict[str, Any]:
+    proc = _fresh_figure_process(out, mode)
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0
+    said: dict[str, Any] = json.loads(stdout)
+    return said
+
+
+def test_the_figure_process_draws_elsewhere_and_imports_the_module_there(tmp_path: Path) -> None:
+    said = _figure_process_says(tmp_path, "twice")
+    first, second = said["children"]
+    assert first == second != said["pid"]  # one process, not this one
+    assert int((tmp_path / "b").read_text()) == second
+    assert said["imported_here"] is False
+
+
+@pytest.mark.parametrize(
+    ("mode", "error", "message"),
+    [
+        ("refuse", "UserError", "cannot write there"),
+        ("fail", "RuntimeError", r"(?s)Traceback.*ValueError: no figure for x"),
+        ("raise", "KeyError", "the run failed"),
+    ],
+)
+def test_the_figure_process_raises_here_what_failed_and_ends(
+    tmp_path: Path, mode: str, error: str, message: str
+) -> None:
+    said = _figure_process_says(tmp_path, mode)
+    assert said["error"] == error and re.search(message, said["message"]), said
+    assert said["children_left"] == 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat", encoding="ascii") as stat:  # a zombie is not alive
+        return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def test_the_figure_process_ends_when_its_parent_is_killed(tmp_path: Path) -> None:
+    parent = _fresh_figure_process(tmp_path, "wait")
+    assert parent.stdout is not None
+    child = json.loads(parent.stdout.readline())["child"]
+    parent.kill()
+    assert parent.wait(timeout=60) == -9
+    deadline = time.monotonic() + 10.0
+    while _alive(child) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(child), f"figure process {child} outlived its parent"

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+from contextlib import ExitStack
 from pathlib import Path
 
 import click
 
+from hexavoid.plots.render import figure_process
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.output import prepare_out_dir, write_run
 from hexavoid.sim.scenario import load_scenario
@@ -36,15 +38,20 @@ def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bo
     """Run SCENARIO (a TOML file or a built-in name: sim1, sim2)."""
     sc = load_scenario(scenario, list(sets))
     out = prepare_out_dir(out or Path("runs") / sc.name)
-    warm_up()  # compiled code loaded (or compiled, said on stderr) before the run
-    result = simulate(sc)
-    if result.message:
-        click.echo(f"hexavoid: note: {result.message}", err=True)
-    write_run(result, out)
-    if not no_plots:
-        from hexavoid.plots.run import plot_run
-
-        plot_run(result, out / "figures")
+    with ExitStack() as stack:
+        # matplotlib is imported in a process of its own while the code loads and the run runs
+        plot_run = (
+            None
+            if no_plots
+            else stack.enter_context(figure_process("hexavoid.plots.run", "plot_run"))
+        )
+        warm_up()  # compiled code loaded (or compiled, said on stderr) before the run
+        result = simulate(sc)
+        if result.message:
+            click.echo(f"hexavoid: note: {result.message}", err=True)
+        write_run(result, out)
+        if plot_run:
+            plot_run(result, out / "figures")
     s = result.summary
     click.echo(
         json.dumps(

@@ -1,24 +1,35 @@
-"""Drawing several figures at once: each in a forked child process, on all cores.
+"""Drawing figures on all cores, and beside the work that makes their data.
 
 matplotlib draws on one core, and a run's figures take longer than the run itself. Where the
-platform forks and this process runs no other thread, :func:`render` draws every figure but
-the last in a child process that inherits the data (nothing is pickled), and the last one
-here; elsewhere it draws them in turn.
+platform forks and this process runs no other thread:
+
+- :func:`render` draws every figure but the last in a child process that inherits the data
+  (nothing is pickled), and the last one here;
+- :func:`figure_process` forks, before the work, a process that imports matplotlib and warms
+  its fonts meanwhile, then draws what it is sent.
+
+Elsewhere both draw in this process, in turn.
 """
 
 from __future__ import annotations
 
+import importlib
+import io
 import multiprocessing
+import signal
 import threading
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from functools import partial
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from pathlib import Path
+from typing import Any
 
 from hexavoid.errors import UserError
 
-__all__ = ["render"]
+__all__ = ["render", "figure_process"]
 
 Draw = Callable[[Path], object]  # draws one figure and writes it to the given path
 
@@ -44,10 +55,69 @@ def render(jobs: Sequence[tuple[Draw, Path]]) -> list[Path]:
     try:
         _draw(*jobs[-1])
     finally:  # every child is waited for, whatever happened here
-        failures = [_outcome(child, receive) for child, receive in children]
-    for kind, message in filter(None, failures):
-        raise UserError(message) if kind == "user" else RuntimeError(message)
+        outcomes = [_outcome(child, receive) for child, receive in children]
+        for child, _ in children:
+            child.join()
+    for outcome in outcomes:
+        _result(outcome)
     return [path for _, path in jobs]
+
+
+@contextmanager
+def figure_process(module: str, function: str) -> Iterator[Callable[..., Any]]:
+    """Yields a stand-in for ``module.function`` (a plotting function of this package) that
+    runs it in a process forked here and now, which imports ``module`` while the caller
+    computes what to draw. The arguments are pickled; failures are raised as :func:`render`
+    raises them. The process ends with the block."""
+    if not _can_fork():
+        yield lambda *args: getattr(importlib.import_module(module), function)(*args)
+        return
+    ctx = multiprocessing.get_context("fork")
+    here, there = ctx.Pipe()
+    child = ctx.Process(target=_serve, args=(module, function, there, here), name="figures")
+    child.start()
+    there.close()
+
+    def call(*args: Any) -> Any:
+        here.send(args)
+        return _result(_outcome(child, here))
+
+    try:
+        yield call
+    except BaseException:
+        child.terminate()  # the caller failed or was interrupted: nothing more to draw
+        raise
+    finally:
+        here.close()  # the child's end reads EOF and the child returns
+        child.join()
+
+
+def _serve(module: str, function: str, conn: Connection, parent_end: Connection) -> None:
+    """Run in the figure process: import, warm up, then one ``(kind, value)`` answer per call
+    until the parent's end closes."""
+    parent_end.close()  # else the parent's end stays open here, and no EOF ever comes
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    draw = getattr(importlib.import_module(module), function)
+    _warm_up_matplotlib()
+    while True:
+        try:
+            args = conn.recv()
+        except EOFError:
+            return
+        conn.send(_attempt(partial(draw, *args)))
+
+
+def _warm_up_matplotlib() -> None:
+    """A tiny figure with maths text and a legend: loads the fonts and builds the maths
+    parser once, here, for every figure drawn from this process and its forks."""
+    from hexavoid.plots.style import new_figure, set_title
+
+    fig = new_figure(2.0, 2.0)
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], label=r"$\dot{x}$")
+    set_title(ax, r"$\phi$ [m/s$^2$]")
+    ax.legend(fontsize="small")
+    fig.savefig(io.BytesIO(), format="png", dpi=20)
 
 
 def _can_fork() -> bool:
@@ -56,14 +126,24 @@ def _can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
-def _outcome(child: BaseProcess, receive: Connection) -> tuple[str, str] | None:
-    """What the child sent (see :func:`_draw_in_child`), once it has ended."""
+def _outcome(child: BaseProcess, receive: Connection) -> tuple[str, Any]:
+    """What the child sent (see :func:`_attempt`); if it ended without sending, a "bug"."""
     try:
-        outcome: tuple[str, str] | None = receive.recv()
+        outcome: tuple[str, Any] = receive.recv()
     except EOFError:
+        child.join()
         outcome = ("bug", f"the process drawing a figure died (exit code {child.exitcode})")
-    child.join()
     return outcome
+
+
+def _result(outcome: tuple[str, Any]) -> Any:
+    """The value of a "done" outcome of :func:`_attempt`; raises the others."""
+    kind, value = outcome
+    if kind == "user":
+        raise UserError(value)
+    if kind == "bug":
+        raise RuntimeError(value)
+    return value
 
 
 def _draw(draw: Draw, path: Path) -> None:
@@ -74,13 +154,16 @@ def _draw(draw: Draw, path: Path) -> None:
 
 
 def _draw_in_child(draw: Draw, path: Path, send: Connection) -> None:
-    """Run in the child: sends None when done, else ``(kind, message)`` for the parent to
-    raise."""
+    """Run in a child of :func:`render`: sends what :func:`_attempt` makes of the drawing."""
+    send.send(_attempt(partial(_draw, draw, path)))
+
+
+def _attempt(work: Callable[[], Any]) -> tuple[str, Any]:
+    """``("done", what work returned)``, or ``(kind, message)`` for the parent to raise: "user"
+    for a :class:`~hexavoid.errors.UserError`, "bug" with the traceback for any other failure."""
     try:
-        _draw(draw, path)
+        return ("done", work())
     except UserError as err:
-        send.send(("user", str(err)))
+        return ("user", str(err))
     except Exception:  # reported to the parent, which raises it
-        send.send(("bug", traceback.format_exc()))
-    else:
-        send.send(None)
+        return ("bug", traceback.format_exc())
