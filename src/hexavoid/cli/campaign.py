@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+from contextlib import ExitStack
 from pathlib import Path
 
 import click
+
+from hexavoid.plots.render import figure_process
 
 __all__ = ["command"]
 
@@ -61,14 +64,19 @@ def command(
 
     cs = load_campaign_spec(spec, list(sets))
     out = out or Path("runs") / cs.name
-    summary = run_campaign(
-        cs, n=n, seed=seed, workers=workers, scheduler=scheduler, out=out, force=force,
-        progress=not no_progress, batch_size=batch_size,
-    )  # fmt: skip
-    if not no_plots:
-        from hexavoid.plots.campaign import plot_campaign
-
-        plot_campaign(out)
+    with ExitStack() as stack:
+        # matplotlib is imported in a process of its own while the campaign runs
+        plot_campaign = (
+            None
+            if no_plots
+            else stack.enter_context(figure_process("hexavoid.plots.campaign", "plot_campaign"))
+        )
+        summary = run_campaign(
+            cs, n=n, seed=seed, workers=workers, scheduler=scheduler, out=out, force=force,
+            progress=not no_progress, batch_size=batch_size,
+        )  # fmt: skip
+        if plot_campaign:
+            plot_campaign(out)
     click.echo(json.dumps({k: summary[k] for k in (
         "campaign", "primary_algorithm", "n_scenarios", "n_rejected_draws", "n_collided",
         "n_margin_violated", "n_failed", "collision_free_rate", "margin_kept_rate",
