@@ -146,3 +146,38 @@ def test_sigkill_then_resume_gives_the_uninterrupted_rows(spec, reference, tmp_p
     summary = json.loads((out / "summary.json").read_text())
     assert summary["n_resumed"] >= done and summary["n_scenarios"] == 10
     assert _rows(out) == _rows(reference[0])
+
+
+_POOL = """
+import json, os, sys, threading
+from pathlib import Path
+from hexavoid.campaign.pool import local_pool
+from hexavoid.campaign.runner import run_campaign
+from hexavoid.campaign.spec import load_campaign_spec
+
+def parents():
+    with local_pool(2) as pool:
+        return sorted({pool.submit(os.getppid).result() for _ in range(4)})
+
+out, seed, spec = Path(sys.argv[1]), int(sys.argv[2]), load_campaign_spec("sim3", sys.argv[3:])
+said = {"pid": os.getpid(), "alone": parents()}
+run_campaign(spec, n=4, seed=seed, workers=2, out=out / "alone", progress=False)
+stop = threading.Event()
+other = threading.Thread(target=stop.wait)
+other.start()
+said["threaded"] = parents()
+run_campaign(spec, n=4, seed=seed, workers=2, out=out / "threaded", progress=False)
+stop.set()
+print(json.dumps(said))
+"""
+
+
+def test_workers_fork_from_here_unless_another_thread_runs(tmp_path):
+    """In a fresh interpreter (this one may run Dask's thread): the workers are its children,
+    and with another thread running they are the fork server's; the rows are the same."""
+    run = subprocess.run([sys.executable, "-c", _POOL, str(tmp_path), str(SEED), *SETS],
+                         capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+    said = json.loads(run.stdout)
+    assert said["alone"] == [said["pid"]]
+    assert len(said["threaded"]) == 1 and said["threaded"] != [said["pid"]]
+    assert _rows(tmp_path / "alone") == _rows(tmp_path / "threaded")

@@ -1,9 +1,12 @@
-"""The local worker pool: processes forked from one server that preloads the batch code.
+"""The local worker pool: processes forked with the batch code imported and the compiled
+kernels loaded, so that nothing is imported or loaded per worker.
 
-The server (multiprocessing's fork server) imports :mod:`hexavoid.campaign.preload`, which
-loads the compiled kernels, and every worker forks from it: nothing is imported or loaded per
-worker, and this process, which may run threads, is never forked. The server starts with the
-pool's first task, after the campaign's inputs are checked: a refused campaign starts nothing.
+Where this process may fork (:func:`hexavoid.forking.can_fork`, as in the command line) the
+workers fork from it, after it loads the kernels; elsewhere (a notebook, a process with a Dask
+client) they fork from multiprocessing's fork server, which imports
+:mod:`hexavoid.campaign.preload`. Forking from here saves the server's start, about 0.5 s of a
+500-scenario campaign. Either starts with the pool, after the campaign's inputs are checked:
+a refused campaign starts nothing.
 """
 
 from __future__ import annotations
@@ -11,11 +14,19 @@ from __future__ import annotations
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
+from hexavoid.forking import can_fork
+
 __all__ = ["local_pool"]
 
 
 def local_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes forked from the (running or new) server."""
+    """A pool of ``workers`` processes that start with the kernels loaded (see the module)."""
+    if can_fork():
+        from hexavoid.campaign import batch  # noqa: F401  (what the workers run)
+        from hexavoid.sim.warmup import warm_up
+
+        warm_up()
+        return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["hexavoid.campaign.preload"])
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return ProcessPoolExecutor(workers, mp_context=ctx)

@@ -1,6 +1,6 @@
-"""Imported by the campaign's fork server (and only there): every local worker then forks
-with the batch code imported and the compiled kernels loaded, instead of each loading them,
-and on a cold cache they are compiled once, here."""
+"""Imported by the campaign's fork server (and only there; see :mod:`hexavoid.campaign.pool`):
+every local worker then forks with the batch code imported and the compiled kernels loaded,
+instead of each loading them, and on a cold cache they are compiled once, here."""
 
 from __future__ import annotations
 

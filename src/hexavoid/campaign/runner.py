@@ -65,8 +65,8 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Exec
 
 
 def _run_batch(spec: CampaignSpec, seed: int, indices: list[int]) -> pa.Table:
-    """:func:`hexavoid.campaign.batch.run_batch`, imported where it runs: this process never
-    needs the compiled kernels (a local pool's workers have them from the fork server)."""
+    """:func:`hexavoid.campaign.batch.run_batch`, imported where it runs: with a Dask
+    cluster this process never needs the compiled kernels."""
     from hexavoid.campaign.batch import run_batch
 
     return run_batch(spec, seed, indices)

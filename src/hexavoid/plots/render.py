@@ -17,7 +17,6 @@ import importlib
 import io
 import multiprocessing
 import signal
-import threading
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -28,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from hexavoid.errors import UserError
+from hexavoid.forking import can_fork
 
 __all__ = ["render", "figure_process"]
 
@@ -40,7 +40,7 @@ def render(jobs: Sequence[tuple[Draw, Path]]) -> list[Path]:
     A figure that cannot be written raises :class:`~hexavoid.errors.UserError`; any other
     failure of a child raises RuntimeError with the child's traceback.
     """
-    if len(jobs) < 2 or not _can_fork():
+    if len(jobs) < 2 or not can_fork():
         for draw, path in jobs:
             _draw(draw, path)
         return [path for _, path in jobs]
@@ -69,7 +69,7 @@ def figure_process(module: str, function: str) -> Iterator[Callable[..., Any]]:
     runs it in a process forked here and now, which imports ``module`` while the caller
     computes what to draw. The arguments are pickled; failures are raised as :func:`render`
     raises them. The process ends with the block."""
-    if not _can_fork():
+    if not can_fork():
         yield lambda *args: getattr(importlib.import_module(module), function)(*args)
         return
     ctx = multiprocessing.get_context("fork")
@@ -118,12 +118,6 @@ def _warm_up_matplotlib() -> None:
     set_title(ax, r"$\phi$ [m/s$^2$]")
     ax.legend(fontsize="small")
     fig.savefig(io.BytesIO(), format="png", dpi=20)
-
-
-def _can_fork() -> bool:
-    """Forking is safe here: the platform forks and this process runs no other thread (a
-    thread's lock held at the fork, a Dask client's say, would stay held in the child)."""
-    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
 def _outcome(child: BaseProcess, receive: Connection) -> tuple[str, Any]:

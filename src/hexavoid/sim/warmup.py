@@ -79,7 +79,7 @@ def notice_if_slow(after_s: float, message: str) -> Iterator[None]:
         yield
     finally:
         timer.cancel()
-        timer.join()  # the campaign's fork server forks after a warm-up: no stray thread
+        timer.join()  # campaign workers fork after a warm-up: no stray thread
 
 
 COMPILE_PARTS = ("perception", "decision", "flight", "frame")
