@@ -148,6 +148,41 @@ def test_sigkill_then_resume_gives_the_uninterrupted_rows(spec, reference, tmp_p
     assert _rows(out) == _rows(reference[0])
 
 
+def _children(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children", encoding="ascii") as f:
+        return [int(c) for c in f.read().split()]
+
+
+def _gone(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as stat:  # a zombie is gone too
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the kernel's parent-death signal")
+def test_workers_end_when_the_campaign_process_is_killed(tmp_path):
+    """SIGKILL to the campaign's process alone (not its group): its workers do not linger."""
+    cmd = [sys.executable, "-m", "hexavoid.cli", "campaign", "sim3", "--n", "2000", "--workers",
+           "2", "--out", str(tmp_path), "--no-plots", "--no-progress"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not list((tmp_path / "runs.parquet").glob("part-*")):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.01)
+        workers = _children(proc.pid)
+        assert len(workers) >= 2
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.monotonic() + 10
+    while not all(map(_gone, workers)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert all(map(_gone, workers)), [w for w in workers if not _gone(w)]
+
+
 _POOL = """
 import json, os, sys, threading
 from pathlib import Path
