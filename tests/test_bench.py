@@ -95,6 +95,7 @@ def test_bench_json_document_and_table(capsys: pytest.CaptureFixture[str]) -> No
     assert math.isfinite(doc["closed_loop_realtime_factor"])
     assert set(doc["frame_latency_ms"]) == {"150"}
     assert doc["campaign"]["n"] == 2 and doc["mc500_wall_s"] == doc["campaign"]["wall_s"]
+    assert doc["campaign"]["workers_fork_from"] in ("this process", "the fork server")
     scaling = doc["campaign_scaling"]
     assert scaling["speedup"] == scaling["one_worker_wall_s"] / scaling["all_workers_wall_s"]
     ref = doc["reference_speedup"]

@@ -22,6 +22,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from hexavoid.forking import can_fork
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
@@ -135,15 +136,19 @@ def frame_latency(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200) -> 
 
 
 def campaign_wall(n: int = 500, workers: int | None = None, spec: str = "sim3") -> dict[str, Any]:
-    """Wall time [s] of a fresh ``n``-scenario campaign on ``workers`` processes (all cores)."""
+    """Wall time [s] of a fresh ``n``-scenario campaign on ``workers`` processes (all cores),
+    and where the workers fork from (see :mod:`hexavoid.campaign.pool`): this process, which
+    has the kernels loaded then, or the fork server."""
     from hexavoid.campaign.runner import default_workers, run_campaign
 
     workers = workers or default_workers()
+    fork_from = "this process" if can_fork() else "the fork server"
     with tempfile.TemporaryDirectory(prefix="hexavoid-bench-") as out:
         t0 = time.perf_counter()
         run_campaign(spec, n=n, workers=workers, out=Path(out), force=True, progress=False)
         wall_s = time.perf_counter() - t0
-    return {"spec": spec, "n": n, "workers": workers, "wall_s": wall_s}
+    return {"spec": spec, "n": n, "workers": workers, "wall_s": wall_s,
+            "workers_fork_from": fork_from}  # fmt: skip
 
 
 def command_walls(mc_n: int = 500, cold: bool = True) -> dict[str, float]:
@@ -246,8 +251,8 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200, mc_n: int
     wall times (:func:`command_walls`, half a minute) only with ``commands``."""
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
-    mc = campaign_wall(n=mc_n)  # from a fresh start: the workers' server starts too
-    # throughput scaling: one worker against all, both on the server the first run started
+    mc = campaign_wall(n=mc_n)  # a fresh pool, forked after this process loaded the kernels
+    # throughput scaling: one worker against all, both with the kernels loaded before
     mc_one = campaign_wall(n=mc_n, workers=1)
     mc_all = campaign_wall(n=mc_n) if mc["workers"] > 1 else mc_one
     rotor = rotorpy_dynamics()

@@ -32,7 +32,8 @@ def _table(r: dict[str, Any]) -> str:
     mc = r["campaign"]
     lines.append(
         f"Monte Carlo {mc['spec']}, n={mc['n']}, {mc['workers']} workers   "
-        f"{mc['wall_s']:.2f} s wall from a fresh start   goal {_GOALS['mc']}"
+        f"{mc['wall_s']:.2f} s wall (workers forked from {mc['workers_fork_from']})   "
+        f"goal {_GOALS['mc']}"
     )
     sc = r["campaign_scaling"]
     lines.append(f"  workers started: 1 worker {sc['one_worker_wall_s']:.2f} s, "
