@@ -59,9 +59,9 @@ def new_figure(
     """A figure whose subplots fill it less fixed margins [in]; ``wspace`` and ``hspace`` are
     the gaps between subplots as fractions of their mean width and height.
 
-    A fixed layout, not matplotlib's constrained one: that draws every figure twice to measure
-    it, half of a run's figure time. Each figure sets its margins for what stands outside its
-    axes (titles, labels, legends); the tests check that nothing reaches a figure's edge."""
+    A fixed layout, not matplotlib's constrained one, which draws every figure twice to measure
+    it. Each figure sets its margins for what stands outside its axes (titles, labels,
+    legends); the tests check that nothing reaches a figure's edge."""
     fig = Figure(figsize=(width_in, height_in))
     fig.subplots_adjust(
         left=left_in / width_in,
