@@ -36,7 +36,7 @@ def _table(r: dict[str, Any]) -> str:
         f"goal {_GOALS['mc']}"
     )
     sc = r["campaign_scaling"]
-    lines.append(f"  workers started: 1 worker {sc['one_worker_wall_s']:.2f} s, "
+    lines.append(f"  kernels loaded before: 1 worker {sc['one_worker_wall_s']:.2f} s, "
                  f"{mc['workers']} workers {sc['all_workers_wall_s']:.2f} s, "
                  f"x{sc['speedup']:.2f}   goal {_GOALS['scaling']}")  # fmt: skip
     ref = r["reference_speedup"]
