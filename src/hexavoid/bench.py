@@ -249,12 +249,14 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200, mc_n: int
             repeats: int = 7, commands: bool = True) -> dict[str, Any]:  # fmt: skip
     """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document); the commands'
     wall times (:func:`command_walls`, half a minute) only with ``commands``."""
+    from hexavoid.campaign.runner import default_workers
+
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
-    mc = campaign_wall(n=mc_n)  # a fresh pool, forked after this process loaded the kernels
-    # throughput scaling: one worker against all, both with the kernels loaded before
+    # throughput scaling, one worker against all, both with the kernels loaded before (the
+    # first run also starts the fork server, where the workers fork from one)
     mc_one = campaign_wall(n=mc_n, workers=1)
-    mc_all = campaign_wall(n=mc_n) if mc["workers"] > 1 else mc_one
+    mc = campaign_wall(n=mc_n) if default_workers() > 1 else mc_one
     rotor = rotorpy_dynamics()
     if rotor is None:
         notes["dynamics_vs_rotorpy"] = "RotorPy not installed (pip install 'hexavoid[bench]')"
@@ -267,8 +269,8 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200, mc_n: int
         "mc500_wall_s": mc["wall_s"],
         "campaign": mc,
         "campaign_scaling": {"one_worker_wall_s": mc_one["wall_s"],
-                             "all_workers_wall_s": mc_all["wall_s"],
-                             "speedup": mc_one["wall_s"] / mc_all["wall_s"]},
+                             "all_workers_wall_s": mc["wall_s"],
+                             "speedup": mc_one["wall_s"] / mc["wall_s"]},
         "reference_speedup": reference_speedup(repeats=max(1, repeats // 2)),
         "dynamics_vs_rotorpy": rotor,
         "commands_wall_s": command_walls(mc_n) if commands else None,

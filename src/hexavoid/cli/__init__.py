@@ -62,8 +62,8 @@ def entry() -> None:
     """Console-script wrapper of :func:`main`.
 
     What the command left alive (numba's loaded code, matplotlib's caches) is frozen out of the
-    garbage collector before the interpreter's teardown, which would otherwise spend a sixth of a
-    second collecting it; atexit handlers and buffered output are unaffected."""
+    garbage collector before the interpreter's teardown, which would otherwise spend 0.14-0.26 s
+    collecting numba's objects alone; atexit handlers and buffered output are unaffected."""
     code = main()
     gc.freeze()
     sys.exit(code)

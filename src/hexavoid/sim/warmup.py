@@ -154,7 +154,8 @@ def _compile_on_two_cores() -> None:
 
 
 def warm_up(notice_after_s: float = 3.0) -> None:
-    """Run the warm-up scenario once per avoidance algorithm (about 0.1 s with a warm cache).
+    """Run the warm-up scenario once per avoidance algorithm (0.2-0.45 s with a warm cache,
+    nearly all of it numba loading the kernels).
 
     On a cold cache numba compiles the closed loop first, on two cores; when the warm-up is
     still running after ``notice_after_s`` it says so once on stderr, so that a first run
