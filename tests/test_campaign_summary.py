@@ -6,10 +6,11 @@ import math
 
 import pyarrow as pa
 import pytest
+from scipy.stats import binomtest
 
 from hexavoid.campaign.spec import load_campaign_spec
 from hexavoid.campaign.store import SCHEMA
-from hexavoid.campaign.summary import summarise, wilson_interval
+from hexavoid.campaign.summary import mcnemar_p, summarise, wilson_interval
 
 Z = 1.959963984540054
 
@@ -22,6 +23,17 @@ def test_wilson_bounds_are_where_the_score_test_is_at_z(k, n):
         if 0.0 < p < 1.0:  # the bounds solve |p_hat - p| = z sqrt(p (1 - p) / n)
             assert abs(p_hat - p) == pytest.approx(Z * math.sqrt(p * (1 - p) / n), abs=2e-6)
     assert low <= p_hat <= high
+
+
+@pytest.mark.parametrize(
+    ("only_a", "only_b"),
+    [(0, 0), (0, 1), (1, 0), (3, 3), (2, 5), (0, 30), (17, 40), (40, 17), (480, 520),
+     (4_900, 5_100), (49_800, 50_200), (0, 2_000), (123_456, 124_000)],
+)  # fmt: skip
+def test_mcnemar_p_is_scipys_exact_binomial_test(only_a, only_b):
+    n = only_a + only_b
+    expected = binomtest(min(only_a, only_b), n, 0.5).pvalue if n else 1.0
+    assert mcnemar_p(only_a, only_b) == pytest.approx(expected, rel=1e-8, abs=1e-300)
 
 
 def test_wilson_of_none_of_ten():

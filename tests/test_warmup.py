@@ -65,3 +65,25 @@ def test_a_helper_that_fails_only_costs_time(tmp_path: Path) -> None:
 def test_an_unknown_part_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown part"):
         compile_part("dynamics")
+
+
+_SCIPY_PROBE = """
+import sys
+from hexavoid.sim.warmup import warm_up
+from hexavoid.sim.loop import simulate
+from hexavoid.sim.scenario import load_scenario
+warm_up()
+before = "scipy.linalg" in sys.modules
+import scipy.linalg
+print(before, simulate(load_scenario("sim1")).summary["min_separation_m"],
+      float(scipy.linalg.det([[2.0, 0.0], [0.0, 3.0]])))
+"""
+
+
+def test_the_warm_up_keeps_scipy_linalg_out_and_importable() -> None:
+    run = subprocess.run([sys.executable, "-c", _SCIPY_PROBE], capture_output=True, text=True,
+                         check=True, timeout=600)  # fmt: skip
+    before, min_sep, det = run.stdout.split()
+    assert before == "False"  # numba's BLAS check did not import it
+    assert float(min_sep) == pytest.approx(0.862, abs=5e-4)  # Sim I, as the goldens have it
+    assert float(det) == 6.0  # and it imports as usual afterwards

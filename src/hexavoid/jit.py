@@ -13,13 +13,14 @@ loop's divergence check catches any non-finite state.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from typing import TypeVar
 
 import numba
 import numpy as np
 
-__all__ = ["njit", "jit_enabled", "copy_into"]
+__all__ = ["njit", "jit_enabled", "copy_into", "load_numba_target"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -42,3 +43,23 @@ def copy_into(dst: np.ndarray, src: np.ndarray) -> None:
     """
     for i in range(src.shape[0]):
         dst[i] = src[i]
+
+
+def load_numba_target() -> None:
+    """Load numba's CPU target now, without scipy.linalg.
+
+    The first call of any compiled function loads numba's typing and lowering registries. One
+    of them imports scipy.linalg only to learn whether a BLAS is there for ``np.dot`` and
+    ``np.linalg`` (0.1-0.2 s of a command's start here, most of it scipy's array-API layer
+    importing numpy's lazy submodules). No hexavoid kernel calls them, so that import is
+    refused while the registries load: numba then counts no BLAS, which only its 1-D dot
+    products consult (they fall back to a loop). ``scipy.linalg`` imports as usual afterwards.
+    """
+    refused = "scipy.linalg" not in sys.modules
+    if refused:
+        sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # import raises ImportError
+    try:
+        copy_into(np.empty(0), np.empty(0))  # the first call of a compiled function loads it
+    finally:
+        if refused:
+            del sys.modules["scipy.linalg"]

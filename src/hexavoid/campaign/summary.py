@@ -15,11 +15,9 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
-from scipy.special import bdtr
-
 from hexavoid.campaign.spec import CampaignSpec
 
-__all__ = ["wilson_interval", "summarise", "SUMMARY_COLUMNS"]
+__all__ = ["wilson_interval", "mcnemar_p", "summarise", "SUMMARY_COLUMNS"]
 
 SUMMARY_COLUMNS = [
     "excluded", "rejected_draws", "collided", "margin_violated", "min_separation_m",
@@ -38,6 +36,25 @@ def wilson_interval(k: int, n: int, z: float = _Z95) -> list[float] | None:
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
     return [round(max(0.0, centre - half), 6), round(min(1.0, centre + half), 6)]
+
+
+def mcnemar_p(only_a: int, only_b: int) -> float:
+    """Exact two-sided McNemar p-value of ``only_a`` against ``only_b`` discordant pairs:
+    ``2 P(X <= min)`` for ``X ~ Binomial(n, 1/2)``, ``n = only_a + only_b``, capped at 1 (the
+    value of ``scipy.stats.binomtest``). Summed from the largest term down, each term from the
+    one above (``C(n, k - 1) = C(n, k) k / (n - k + 1)``) until the rest cannot show. Written
+    out because importing scipy.special cost a campaign 0.1-0.2 s of its start."""
+    n, m = only_a + only_b, min(only_a, only_b)
+    if 2 * m >= n:  # n = 0, or a tie: P(X <= n / 2) >= 1 / 2
+        return 1.0
+    term = math.exp(math.lgamma(n + 1) - math.lgamma(m + 1) - math.lgamma(n - m + 1)
+                    - n * math.log(2.0))  # fmt: skip
+    total = 0.0
+    while term > 1e-17 * total:
+        total += term
+        term *= m / (n - m + 1)
+        m -= 1
+    return min(1.0, 2.0 * total)
 
 
 def _rate(k: int, n: int) -> float | None:
@@ -100,13 +117,9 @@ def _algorithm(cols: dict[str, np.ndarray]) -> dict[str, Any]:
 
 def _paired(ok_a: np.ndarray, ok_b: np.ndarray) -> dict[str, Any]:
     only_a, only_b = int((ok_a & ~ok_b).sum()), int((ok_b & ~ok_a).sum())
-    # exact two-sided McNemar: Binomial(only_a + only_b, 1/2) is symmetric, so
-    # p = 2 P(X <= min); the same value as scipy.stats.binomtest, without importing stats
-    n = only_a + only_b
-    p = min(1.0, 2.0 * float(bdtr(min(only_a, only_b), n, 0.5))) if n else 1.0
     return {
         "both": int((ok_a & ok_b).sum()), "neither": int((~ok_a & ~ok_b).sum()),
-        "only_a": only_a, "only_b": only_b, "mcnemar_p": float(f"{p:.3g}"),
+        "only_a": only_a, "only_b": only_b, "mcnemar_p": float(f"{mcnemar_p(only_a, only_b):.3g}"),
     }  # fmt: skip
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import Algorithm, GuidanceParams
-from hexavoid.jit import jit_enabled
+from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.loop import (
@@ -161,6 +161,7 @@ def warm_up(notice_after_s: float = 3.0) -> None:
     still running after ``notice_after_s`` it says so once on stderr, so that a first run
     does not look hung.
     """
+    load_numba_target()
     with notice_if_slow(notice_after_s, COLD_NOTICE):
         if jit_enabled() and _cache_is_cold():
             _compile_on_two_cores()
