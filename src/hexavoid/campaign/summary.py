@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
+
 from hexavoid.campaign.spec import CampaignSpec
 
 __all__ = ["wilson_interval", "mcnemar_p", "summarise", "SUMMARY_COLUMNS"]
