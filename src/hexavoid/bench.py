@@ -28,14 +28,8 @@ from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
 from hexavoid.sensing.lidar import pack_lidar
-from hexavoid.sim.loop import (
-    frame_step,
-    frame_work,
-    guidance_state,
-    sense,
-    simulate,
-    track_state,
-)
+from hexavoid.sim.inputs import frame_work, guidance_state, track_state
+from hexavoid.sim.loop import frame_step, sense, simulate
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned

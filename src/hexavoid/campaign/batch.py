@@ -17,7 +17,8 @@ import pyarrow as pa
 from hexavoid.campaign.montecarlo import Encounter, draw_encounter, encounter_scenario, scenario_rng
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
-from hexavoid.sim.loop import simulate
+from hexavoid.sim.inputs import Nominal
+from hexavoid.sim.loop import nominal_flight, simulate
 
 __all__ = ["run_batch", "scenario_rows"]
 
@@ -46,8 +47,11 @@ def _draw_fields(enc: Encounter) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def scenario_rows(spec: CampaignSpec, seed: int, index: int) -> list[dict[str, Any]]:
-    """The rows of scenario ``index``, one per algorithm, all on the same drawn encounter."""
+def scenario_rows(
+    spec: CampaignSpec, seed: int, index: int, nominal: Nominal | None = None
+) -> list[dict[str, Any]]:
+    """The rows of scenario ``index``, one per algorithm, all on the same drawn encounter;
+    ``nominal``, the :func:`~hexavoid.sim.loop.nominal_flight` of ``spec.base``, saves time."""
     try:
         enc = draw_encounter(scenario_rng(seed, index), spec)
     except ValueError as err:
@@ -63,7 +67,7 @@ def scenario_rows(spec: CampaignSpec, seed: int, index: int) -> list[dict[str, A
             continue
         wall0 = time.perf_counter()
         try:
-            result = simulate(encounter_scenario(spec, index, enc, algo))
+            result = simulate(encounter_scenario(spec, index, enc, algo), nominal)
         except Exception as err:  # recorded with its error; the campaign goes on
             row["error"] = _describe(err)
         else:
@@ -76,5 +80,9 @@ def scenario_rows(spec: CampaignSpec, seed: int, index: int) -> list[dict[str, A
 
 def run_batch(spec: CampaignSpec, seed: int, indices: Sequence[int]) -> pa.Table:
     """The rows of every scenario in ``indices``, in :data:`~hexavoid.campaign.store.SCHEMA`."""
-    rows = [row for index in indices for row in scenario_rows(spec, seed, int(index))]
+    try:
+        nominal: Nominal | None = nominal_flight(spec.base)
+    except Exception:  # noqa: BLE001 - then every run raises too, and its row says why
+        nominal = None
+    rows = [row for index in indices for row in scenario_rows(spec, seed, int(index), nominal)]
     return pa.Table.from_pylist(rows, schema=SCHEMA)

@@ -4,71 +4,37 @@ Dynamics and control run at 1/dt (100 Hz); LiDAR, filter and guidance once per L
 (10 Hz). Time is the integer step count ``k``; ``t = k * dt`` is derived, never accumulated.
 Data flows one way each frame: world -> sensing -> perception -> estimation -> guidance ->
 control -> vehicle. The frames run in one compiled function, :func:`run_frames`.
+
+A campaign flies thousands of encounters from one start. Until a run's guidance first turns
+away from the goal, it flies the flight it would fly with no obstacle at all, and a run that
+never avoids flies it throughout. :func:`nominal_flight` flies that once; given to
+:func:`simulate`, each frame whose state and command are bit for bit the nominal flight's is
+copied from it instead of flown: the same numbers, since the 100 Hz part depends on nothing else.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from typing import NamedTuple
 
 import numpy as np
 
-from hexavoid.estimation.track import M_RADIUS, M_STARTED, Track, track_ready, track_step
-from hexavoid.guidance.command import AVOID, algorithm_code, guidance_step, new_memory
-from hexavoid.guidance.options import GuidanceParams, pack_guidance
+from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready, track_step
+from hexavoid.guidance.command import AVOID, guidance_step
+from hexavoid.guidance.options import Algorithm
 from hexavoid.jit import copy_into, njit
-from hexavoid.params import EstimatorParams
-from hexavoid.perception.bounding import (
-    ENCLOSE_ALL,
-    ENCLOSE_FARTHEST_PAIR,
-    bounding_sphere,
-    farthest_pair_work,
-)
-from hexavoid.sensing.lidar import could_see_sphere, pack_lidar, visible_points_into
+from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
+from hexavoid.sim.inputs import Nominal, build_obstacles, loop_inputs, nominal_of
 from hexavoid.sim.result import ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
-from hexavoid.sim.trace import FRAME_COLUMNS, assemble_trace
-from hexavoid.vehicle.control import pack_controller
-from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, velocity_ned
-from hexavoid.vehicle.mixer import allocation_matrix, allocation_pinv
-from hexavoid.world.obstacles import Obstacle, sphere_surface_points
+from hexavoid.sim.trace import assemble_trace
+from hexavoid.vehicle.dynamics import velocity_ned
 
-__all__ = [
-    "simulate",
-    "build_obstacles",
-    "loop_inputs",
-    "LoopInputs",
-    "run_frames",
-    "sense",
-    "frame_step",
-    "frame_work",
-    "track_state",
-    "guidance_state",
-]
+__all__ = ["simulate", "run_frames", "sense", "frame_step", "nominal_flight"]
 
 RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED = 0, 1, 2
-
-
-def build_obstacles(sc: Scenario) -> list[Obstacle]:
-    return [
-        Obstacle(
-            radius_m=o.radius_m,
-            r0_ned=np.array(o.position_ned_m),
-            v0_ned=np.array(o.velocity_ned_mps),
-            a_ned=np.array(o.acceleration_ned_mps2),
-            surface_body=sphere_surface_points(o.radius_m, o.point_spacing_m),
-        )
-        for o in sc.obstacles
-    ]
-
-
-def frame_work(surfaces: tuple) -> tuple:
-    """The scratch space of a frame, allocated once a run: room for every surface point at once
-    (:func:`sense`), and the farthest-pair search's arrays for as many (:func:`frame_step`)."""
-    n = max(1, sum(s.shape[0] for s in surfaces))
-    return np.empty((n, 3)), farthest_pair_work(n)
 
 
 @njit
@@ -120,17 +86,41 @@ def frame_step(
 
 
 @njit
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same number, the sign of a zero included (NaN never is)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@njit
+def _follows(nominal: tuple, f: int, k0: int, x: np.ndarray, r_cmd: np.ndarray,
+             psi_cmd: float) -> bool:  # fmt: skip
+    """Whether frame ``f`` (first step ``k0``) starts in the state and with the command of
+    ``nominal`` (:func:`nominal_flight`), and ``nominal`` holds the state after it."""
+    states, _, frames, n_frames = nominal
+    if f + 1 >= n_frames or not _same(psi_cmd, frames[f, 3]):
+        return False
+    for i in range(3):
+        if not _same(r_cmd[i], frames[f, i]):
+            return False
+    for i in range(x.shape[0]):
+        if not _same(x[i], states[k0, i]):
+            return False
+    return True
+
+
+@njit
 def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
-    track: tuple, guidance: tuple, stop: tuple,
+    track: tuple, guidance: tuple, stop: tuple, nominal: tuple,
     states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray, work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
     ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, Q, R, period_s,
     init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
-    safety_margin_m, hold_s, memory); ``stop`` = (stop_at_goal, tolerance_m, speed_mps).
+    safety_margin_m, hold_s, memory); ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
+    ``nominal`` = (states, wrenches, frames, n_frames) of a nominal flight (n_frames 0: none).
     """
     veh, ctl, B, B_pinv = vehicle
     xh, meta, d_sm, goal = track[0], track[2], guidance[3], guidance[2]
@@ -160,6 +150,12 @@ def run_frames(
         ):  # fmt: skip
             copy_into(states[k0], x)
             return RUN_GOAL_REACHED, k0 + 1
+        if _follows(nominal, f, k0, x, r_cmd, psi_cmd):
+            for k in range(k0, k0 + spf):
+                copy_into(states[k], nominal[0][k])
+                copy_into(wrenches[k], nominal[1][k])
+            x = nominal[0][k0 + spf].copy()
+            continue
         x, ok = fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[k0 : k0 + spf],
                     wrenches[k0 : k0 + spf])  # fmt: skip
         if not ok:
@@ -167,77 +163,27 @@ def run_frames(
     return RUN_TIME_LIMIT, frames.shape[0] * spf
 
 
-def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) -> tuple:
-    """The ``track`` tuple of :func:`frame_step`: a fresh filter of Table 1's settings."""
-    tr = Track(ep, period_s, exact_transition)
-    init_at_first = ep.init == "first_measurement"
-    return (tr.x, tr.P, tr.meta, tr.F, tr.Q, tr.R, period_s, init_at_first,
-            ep.update_on_first_detection, ep.delay_steps)  # fmt: skip
+def nominal_flight(sc: Scenario) -> Nominal:
+    """``sc`` flown with no obstacle and no avoidance, for its whole duration (see the module
+    doc): the flight that runs of ``sc``'s vehicle from ``sc``'s start follow until they avoid."""
+    free = sc.model_copy(update={
+        "obstacles": [],
+        "guidance": sc.guidance.model_copy(update={"algorithm": Algorithm.NONE,
+                                                   "stop_rule": "duration"}),
+    })  # fmt: skip
+    inputs = loop_inputs(free, [])
+    status, k_end = run_frames(*inputs)
+    n_frames = k_end // inputs.spf if status == RUN_TIME_LIMIT else 0
+    return nominal_of(inputs, n_frames)
 
 
-def guidance_state(gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float) -> tuple:
-    """The ``guidance`` tuple of :func:`frame_step`."""
-    return (algorithm_code(gp.algorithm), pack_guidance(gp), goal_ned, gp.safety_margin_m,
-            gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
-
-
-class LoopInputs(NamedTuple):
-    """The arguments of :func:`run_frames`, in order (``run_frames(*inputs)``)."""
-
-    x: np.ndarray  # the UAV's state at t = 0, overwritten by the run
-    spf: int
-    dt: float
-    vehicle: tuple
-    lid: np.ndarray
-    surfaces: tuple
-    centres: np.ndarray
-    velocities: np.ndarray
-    radii: np.ndarray
-    enclose: int
-    track: tuple
-    guidance: tuple
-    stop: tuple
-    states: np.ndarray
-    wrenches: np.ndarray
-    frames: np.ndarray
-    work: tuple
-
-
-def loop_inputs(sc: Scenario, obstacles: list[Obstacle]) -> LoopInputs:
-    """The arguments of :func:`run_frames` for ``sc``: the UAV at rest at its start, the packed
-    parameters, the obstacles' centres and velocities at every frame, and the output arrays,
-    filled with NaN."""
-    gp = sc.guidance
-    dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
-    n_frames = n_total // spf
-    x = np.zeros(N_STATE)
-    x[0:3] = sc.uav.position_ned_m
-    x[8] = math.radians(sc.uav.yaw_deg)
-    t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
-    centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
-    return LoopInputs(
-        x, spf, dt,
-        (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
-         allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle)),
-        pack_lidar(sc.lidar), surfaces,
-        centres, velocities, np.array([ob.radius_m for ob in obstacles]),
-        ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR,
-        track_state(sc.estimator, sc.lidar.period_s, gp.exact_transition),
-        guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8]),
-        (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
-        np.full((n_total, N_STATE), np.nan), np.full((n_total, 4), np.nan),
-        np.full((n_frames, FRAME_COLUMNS), np.nan), frame_work(surfaces),
-    )  # fmt: skip
-
-
-def simulate(sc: Scenario) -> SimResult:
-    """Run one scenario to its stop rule, its duration, or divergence."""
+def simulate(sc: Scenario, nominal: Nominal | None = None) -> SimResult:
+    """Run one scenario to its stop rule, its duration, or divergence; ``nominal`` (of
+    :func:`nominal_flight`) only saves time, the result is the same with it or without."""
     wall0 = time.perf_counter()
     gp, dt, spf = sc.guidance, sc.controller.dt_s, sc.steps_per_frame
     obstacles = build_obstacles(sc)
-    inputs = loop_inputs(sc, obstacles)
+    inputs = loop_inputs(sc, obstacles, nominal)
     # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
     notes = [
         f"the UAV starts inside obstacle {i}: contact from t = 0"

@@ -28,14 +28,8 @@ from hexavoid.guidance.options import Algorithm, GuidanceParams
 from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.loop import (
-    build_obstacles,
-    frame_step,
-    loop_inputs,
-    run_frames,
-    sense,
-    simulate,
-)
+from hexavoid.sim.inputs import build_obstacles, loop_inputs
+from hexavoid.sim.loop import frame_step, run_frames, sense, simulate
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
 from hexavoid.vehicle.dynamics import velocity_ned
 

@@ -1,0 +1,152 @@
+"""A scenario packed into the arguments of :func:`hexavoid.sim.loop.run_frames`.
+
+The compiled loop takes flat arrays and tuples of them; this module is where a validated
+:class:`~hexavoid.sim.scenario.Scenario` becomes them, once a run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from hexavoid.estimation.track import Track
+from hexavoid.guidance.command import algorithm_code, new_memory
+from hexavoid.guidance.options import GuidanceParams, pack_guidance
+from hexavoid.params import EstimatorParams
+from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, farthest_pair_work
+from hexavoid.sensing.lidar import pack_lidar
+from hexavoid.sim.scenario import Scenario
+from hexavoid.sim.trace import FRAME_COLUMNS
+from hexavoid.vehicle.control import pack_controller
+from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle
+from hexavoid.vehicle.mixer import allocation_matrix, allocation_pinv
+from hexavoid.world.obstacles import Obstacle, sphere_surface_points
+
+__all__ = [
+    "build_obstacles",
+    "frame_work",
+    "track_state",
+    "guidance_state",
+    "LoopInputs",
+    "Nominal",
+    "nominal_of",
+    "loop_inputs",
+]
+
+
+def build_obstacles(sc: Scenario) -> list[Obstacle]:
+    """The obstacles of ``sc``, each with its surface point cloud."""
+    return [
+        Obstacle(
+            radius_m=o.radius_m,
+            r0_ned=np.array(o.position_ned_m),
+            v0_ned=np.array(o.velocity_ned_mps),
+            a_ned=np.array(o.acceleration_ned_mps2),
+            surface_body=sphere_surface_points(o.radius_m, o.point_spacing_m),
+        )
+        for o in sc.obstacles
+    ]
+
+
+def frame_work(surfaces: tuple) -> tuple:
+    """The scratch space of a frame, allocated once a run: room for every surface point at once
+    (:func:`~hexavoid.sim.loop.sense`), and the farthest-pair search's arrays for as many
+    (:func:`~hexavoid.sim.loop.frame_step`)."""
+    n = max(1, sum(s.shape[0] for s in surfaces))
+    return np.empty((n, 3)), farthest_pair_work(n)
+
+
+def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) -> tuple:
+    """The ``track`` tuple of the frame step: a fresh filter of Table 1's settings."""
+    tr = Track(ep, period_s, exact_transition)
+    init_at_first = ep.init == "first_measurement"
+    return (tr.x, tr.P, tr.meta, tr.F, tr.Q, tr.R, period_s, init_at_first,
+            ep.update_on_first_detection, ep.delay_steps)  # fmt: skip
+
+
+def guidance_state(gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float) -> tuple:
+    """The ``guidance`` tuple of the frame step."""
+    return (algorithm_code(gp.algorithm), pack_guidance(gp), goal_ned, gp.safety_margin_m,
+            gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
+
+
+class LoopInputs(NamedTuple):
+    """The arguments of :func:`~hexavoid.sim.loop.run_frames`, in order
+    (``run_frames(*inputs)``)."""
+
+    x: np.ndarray  # the UAV's state at t = 0, overwritten by the run
+    spf: int
+    dt: float
+    vehicle: tuple
+    lid: np.ndarray
+    surfaces: tuple
+    centres: np.ndarray
+    velocities: np.ndarray
+    radii: np.ndarray
+    enclose: int
+    track: tuple
+    guidance: tuple
+    stop: tuple
+    nominal: tuple
+    states: np.ndarray
+    wrenches: np.ndarray
+    frames: np.ndarray
+    work: tuple
+
+
+class Nominal(NamedTuple):
+    """A flight with no obstacle (:func:`~hexavoid.sim.loop.nominal_flight`) and what its
+    100 Hz part depended on."""
+
+    flight: tuple  # the ``nominal`` argument of run_frames
+    depends_on: tuple  # the packed vehicle and controller, the step and the steps per frame
+
+
+def _flight_dependencies(vehicle: tuple, dt: float, spf: int) -> tuple:
+    return tuple(a.tobytes() for a in vehicle) + (dt, spf)
+
+
+def nominal_of(inputs: LoopInputs, n_frames: int) -> Nominal:
+    """The first ``n_frames`` frames that ``run_frames`` flew into ``inputs``, as a nominal
+    flight."""
+    return Nominal((inputs.states, inputs.wrenches, inputs.frames, n_frames),
+                   _flight_dependencies(inputs.vehicle, inputs.dt, inputs.spf))  # fmt: skip
+
+
+_NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, FRAME_COLUMNS)), 0)
+
+
+def loop_inputs(
+    sc: Scenario, obstacles: list[Obstacle], nominal: Nominal | None = None
+) -> LoopInputs:
+    """The arguments of ``run_frames`` for ``sc``: the UAV at rest at its start, the packed
+    parameters, the obstacles' centres and velocities at every frame, ``nominal``'s flight
+    (ValueError when another vehicle or controller flew it), and the output arrays, filled
+    with NaN."""
+    gp = sc.guidance
+    dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
+    n_frames = n_total // spf
+    x = np.zeros(N_STATE)
+    x[0:3] = sc.uav.position_ned_m
+    x[8] = math.radians(sc.uav.yaw_deg)
+    t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
+    centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
+    velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
+    surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
+    vehicle = (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
+               allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
+    if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):
+        raise ValueError("the nominal flight was flown by another vehicle or controller")
+    return LoopInputs(
+        x, spf, dt, vehicle, pack_lidar(sc.lidar), surfaces,
+        centres, velocities, np.array([ob.radius_m for ob in obstacles]),
+        ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR,
+        track_state(sc.estimator, sc.lidar.period_s, gp.exact_transition),
+        guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8]),
+        (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
+        _NO_NOMINAL if nominal is None else nominal.flight,
+        np.full((n_total, N_STATE), np.nan), np.full((n_total, 4), np.nan),
+        np.full((n_frames, FRAME_COLUMNS), np.nan), frame_work(surfaces),
+    )  # fmt: skip
