@@ -30,6 +30,21 @@ def test_stream_is_the_spawned_child():
         assert np.array_equal(scenario_rng(SEED, i).uniform(size=3), expected)
 
 
+def test_a_draw_is_six_calls_of_uniform_in_order():
+    """What the generator draws is Generator.uniform's numbers, bit for bit (it takes them as
+    low + (high - low) random(), which is what uniform computes)."""
+    spec = load_campaign_spec("sim3", ["draw.count=drawn"])
+    d = spec.draw
+    ranges = (d.impact_distance_m, d.speed_mps, d.accel_mps2, d.theta_deg, d.varphi_deg,
+              d.radius_m)  # fmt: skip
+    for i in range(200):
+        e = draw_encounter(scenario_rng(SEED, i), spec)
+        rng = scenario_rng(SEED, i)
+        l_p, v_o, a_o, theta, varphi, radius = (float(rng.uniform(u.low, u.high)) for u in ranges)
+        assert (e.l_p_m, e.v_o_mps, e.a_o_mps2, e.radius_m) == (l_p, v_o, a_o, radius)
+        assert (e.theta_p_rad, e.varphi_p_rad) == (math.radians(theta), math.radians(varphi))
+
+
 def test_obstacle_reaches_the_impact_point_at_t_go():
     spec = load_campaign_spec("sim3")
     for i in range(30):

@@ -10,11 +10,12 @@ stream and counted; in ``"drawn"`` mode the scenario's single draw is kept or ex
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hexavoid.campaign.spec import CampaignSpec, DrawSpec, Uniform
+from hexavoid.campaign.spec import CampaignSpec, DrawSpec
 from hexavoid.guidance.options import Algorithm
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.sim.scenario import ObstacleConfig, Scenario
@@ -50,10 +51,6 @@ def scenario_rng(seed: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
 
 
-def _uniform(rng: np.random.Generator, u: Uniform) -> float:
-    return float(rng.uniform(u.low, u.high))
-
-
 def _in_fov(target_ned: np.ndarray, view_ned: Vec, yaw_rad: float, lid: np.ndarray) -> bool:
     """Whether ``target_ned`` lies in the LiDAR pyramid of a level UAV at ``view_ned``."""
     x = np.zeros(N_STATE)
@@ -62,33 +59,42 @@ def _in_fov(target_ned: np.ndarray, view_ned: Vec, yaw_rad: float, lid: np.ndarr
     return bool(visible_points(target_ned.reshape(1, 3), x, lid).shape[0] == 1)
 
 
+def _bounds(d: DrawSpec) -> tuple[np.ndarray, np.ndarray]:
+    """The low ends and the widths of the six uniform draws of :func:`_draw_once`, in order."""
+    ranges = (d.impact_distance_m, d.speed_mps, d.accel_mps2, d.theta_deg, d.varphi_deg,
+              d.radius_m)  # fmt: skip
+    low = np.array([u.low for u in ranges])
+    return low, np.array([u.high for u in ranges]) - low
+
+
 def _draw_once(
-    rng: np.random.Generator, d: DrawSpec, start: Vec, heading: np.ndarray
-) -> tuple[Encounter, Vec]:
+    rng: np.random.Generator, d: DrawSpec, bounds: tuple[np.ndarray, np.ndarray], start: Vec,
+    heading: Vec,
+) -> tuple[Encounter, Vec]:  # fmt: skip
     """One draw of eqs 26-29 (rejected_draws 0, not excluded) and its impact point."""
-    l_p = _uniform(rng, d.impact_distance_m)
-    v_o = _uniform(rng, d.speed_mps)
-    a_o = _uniform(rng, d.accel_mps2)
-    theta = math.radians(_uniform(rng, d.theta_deg))
-    varphi = math.radians(_uniform(rng, d.varphi_deg))
-    radius = _uniform(rng, d.radius_m)
+    # six draws of rng.uniform(low, high) in order, which is low + (high - low) rng.random():
+    # the same numbers (tests/test_campaign_generator.py), in a fifth of the time
+    low, width = bounds
+    l_p, v_o, a_o, theta_deg, varphi_deg, radius = (low + width * rng.random(6)).tolist()
+    theta, varphi = math.radians(theta_deg), math.radians(varphi_deg)
     t_go = l_p / d.avg_speed_mps  # eq 26
     L_p = 0.5 * a_o * t_go**2 + v_o * t_go  # eq 27
-    u = np.array([math.sin(theta) * math.cos(varphi), math.sin(theta) * math.sin(varphi),
-                  math.cos(theta)])  # fmt: skip
-    r_p = np.asarray(start) + l_p * heading
-    r0 = r_p + L_p * u  # eq 28
-    v0, a = -v_o * u, -a_o * u  # eq 29
+    u = (math.sin(theta) * math.cos(varphi), math.sin(theta) * math.sin(varphi),
+         math.cos(theta))  # fmt: skip
+    r_p = _vec(s + l_p * h for s, h in zip(start, heading, strict=True))
     enc = Encounter(
         l_p_m=l_p, t_go_s=t_go, v_o_mps=v_o, a_o_mps2=a_o, theta_p_rad=theta,
-        varphi_p_rad=varphi, radius_m=radius, r0_ned=_vec(r0), v0_ned=_vec(v0), a_ned=_vec(a),
+        varphi_p_rad=varphi, radius_m=radius,
+        r0_ned=_vec(p + L_p * c for p, c in zip(r_p, u, strict=True)),  # eq 28
+        v0_ned=_vec(-v_o * c for c in u), a_ned=_vec(-a_o * c for c in u),  # eq 29
         rejected_draws=0, excluded=False,
     )  # fmt: skip
-    return enc, _vec(r_p)
+    return enc, r_p
 
 
-def _vec(a: np.ndarray) -> Vec:
-    return (float(a[0]), float(a[1]), float(a[2]))
+def _vec(items: Iterable[float]) -> Vec:
+    x, y, z = items
+    return (x, y, z)
 
 
 def _excluded(enc: Encounter, r_p: Vec, spec: CampaignSpec, lid: np.ndarray) -> bool:
@@ -108,13 +114,14 @@ def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
     """
     uav = spec.base.uav
     start = uav.position_ned_m
-    heading = np.subtract(uav.goal_ned_m, start)
-    heading /= np.linalg.norm(heading)
+    toward_goal = np.subtract(uav.goal_ned_m, start)
+    heading = _vec((toward_goal / np.linalg.norm(toward_goal)).tolist())
+    bounds = _bounds(spec.draw)
     # the FoV pyramid of the scenario's LiDAR, unbounded in range: a direction test
     lid = pack_lidar(spec.base.lidar.model_copy(update={"range_m": math.inf}))
     tries = 1 if spec.draw.count == "drawn" else MAX_DRAWS
     for rejected in range(tries):
-        enc, r_p = _draw_once(rng, spec.draw, start, heading)
+        enc, r_p = _draw_once(rng, spec.draw, bounds, start, heading)
         if not _excluded(enc, r_p, spec, lid):
             return replace(enc, rejected_draws=rejected)
     if spec.draw.count == "drawn":
