@@ -131,9 +131,9 @@ def loop_inputs(
     x = np.zeros(N_STATE)
     x[0:3] = sc.uav.position_ned_m
     x[8] = math.radians(sc.uav.yaw_deg)
-    t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
-    centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
+    t_frames_s = np.arange(n_frames) * spf * dt
+    motions = np.array([ob.motion(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 6)
+    centres, velocities = motions[:, :, 0:3].copy(), motions[:, :, 3:6].copy()
     surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
     vehicle = (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
                allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip

@@ -2,25 +2,56 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from hexavoid.frames import dcm, ned_from_body
 from hexavoid.jit import njit
 from hexavoid.sim.result import TRACE_COLUMNS
-from hexavoid.vehicle.dynamics import velocity_ned_into
-from hexavoid.world.obstacles import Obstacle
+from hexavoid.world.obstacles import Obstacle, motion_ned
 
 __all__ = ["assemble_trace", "FRAME_COLUMNS"]
 
 # What the loop records once per LiDAR frame, repeated over the frame's 100 Hz steps:
 # cmd_x/y/z, cmd_psi (0:4), estimate (4:13), measured centre (13:16), r_s, n_visible, mode.
 FRAME_COLUMNS = 19
+_N_COLUMNS = len(TRACE_COLUMNS)  # the rows of _trace_rows are these columns, in this order
 
 
 @njit
-def _velocities_ned(states: np.ndarray) -> np.ndarray:
-    out = np.empty((states.shape[0], 3))
-    for k in range(states.shape[0]):
-        velocity_ned_into(states[k], out[k])
+def _trace_rows(
+    states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray, spf: int, dt_s: float,
+    obstacle: tuple,
+) -> np.ndarray:  # fmt: skip
+    """The trace as the rows of one array (len(TRACE_COLUMNS), n), in one pass over the steps.
+    ``obstacle`` = (r0, v0, a, radius, present); with none, its columns are NaN."""
+    r0, v0, a, radius, present = obstacle
+    n = states.shape[0]
+    out = np.empty((_N_COLUMNS, n))
+    for k in range(n):
+        x, f = states[k], k // spf
+        out[0, k] = k * dt_s
+        for i in range(12):
+            out[1 + i, k] = x[i]
+        vn, ve, vd = ned_from_body(dcm(x[6], x[7], x[8]), x[3], x[4], x[5])  # eq 1
+        out[13, k], out[14, k], out[15, k] = vn, ve, vd
+        out[16, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
+        for i in range(4):
+            out[17 + i, k] = frames[f, i]  # the command
+            out[21 + i, k] = wrenches[k, i]
+        for i in range(15):
+            out[34 + i, k] = frames[f, 4 + i]  # estimate, measurement, r_s, n_visible, mode
+        if not present:
+            out[25:34, k] = np.nan
+            out[49, k] = np.nan
+            continue
+        m = motion_ned(r0, v0, a, k * dt_s)
+        for i in range(3):
+            out[25 + i, k], out[28 + i, k], out[31 + i, k] = m[i], m[3 + i], a[i]
+        dx, dy, dz = x[0] - m[0], x[1] - m[1], x[2] - m[2]
+        gap = math.sqrt(dx * dx + dy * dy + dz * dz) - radius
+        out[49, k] = 0.0 if gap <= 0.0 else gap  # separation: 0 at contact (NaN stays)
     return out
 
 
@@ -28,21 +59,12 @@ def assemble_trace(
     obstacles: list[Obstacle], states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray,
     steps_per_frame: int, dt_s: float,
 ) -> dict[str, np.ndarray]:  # fmt: skip
-    """Columns named by :data:`TRACE_COLUMNS`, one row per 100 Hz step of ``states``."""
-    n = states.shape[0]
-    t = np.arange(n) * dt_s
-    per_step = np.repeat(frames, steps_per_frame, axis=0)[:n]
-    v_ned = _velocities_ned(states)
+    """Columns named by :data:`TRACE_COLUMNS`, one row per 100 Hz step of ``states``; the
+    obstacle's are those of the first obstacle."""
     if obstacles:
         ob = obstacles[0]
-        r_obs, v_obs = ob.position(t[:, None]), ob.velocity(t[:, None])
-        a_obs = np.tile(ob.a_ned, (n, 1))
-        sep = np.maximum(0.0, np.linalg.norm(states[:, 0:3] - r_obs, axis=1) - ob.radius_m)
+        obstacle = (ob.r0_ned, ob.v0_ned, ob.a_ned, ob.radius_m, True)
     else:
-        r_obs = v_obs = a_obs = np.full((n, 3), np.nan)
-        sep = np.full(n, np.nan)
-    speed = np.linalg.norm(v_ned, axis=1)
-    blocks = (t[:, None], states, v_ned, speed[:, None], per_step[:, 0:4], wrenches,
-              r_obs, v_obs, a_obs, per_step[:, 4:19], sep[:, None])  # fmt: skip
-    columns = [block[:, j] for block in blocks for j in range(block.shape[1])]
-    return dict(zip(TRACE_COLUMNS, columns, strict=True))
+        obstacle = (np.zeros(3), np.zeros(3), np.zeros(3), 0.0, False)
+    rows = _trace_rows(states, wrenches, frames, steps_per_frame, dt_s, obstacle)
+    return dict(zip(TRACE_COLUMNS, rows, strict=True))

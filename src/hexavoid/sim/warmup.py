@@ -31,6 +31,7 @@ from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_obstacles, loop_inputs
 from hexavoid.sim.loop import frame_step, run_frames, sense, simulate
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
+from hexavoid.sim.trace import assemble_trace
 from hexavoid.vehicle.dynamics import velocity_ned
 
 __all__ = [
@@ -82,10 +83,10 @@ COMPILE_PARTS = ("perception", "decision", "flight", "frame")
 def compile_part(part: str) -> None:
     """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
     called with the argument types the loop calls them with: ``"perception"`` (sensing,
-    bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps) or
-    ``"frame"`` (:func:`hexavoid.sim.loop.frame_step`, which calls the first two). A call that
-    drifted from the loop's would only make the loop compile that kernel again itself: a
-    slower cold start, the same results."""
+    bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps and
+    their trace) or ``"frame"`` (:func:`hexavoid.sim.loop.frame_step`, which calls the first
+    two). A call that drifted from the loop's would only make the loop compile that kernel
+    again itself: a slower cold start, the same results."""
     if part not in COMPILE_PARTS:
         raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
     sc = warm_up_scenario(Algorithm.PROPOSED)
@@ -106,6 +107,8 @@ def compile_part(part: str) -> None:
     else:
         veh, ctl, B, B_pinv = a.vehicle
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
+        assemble_trace(build_obstacles(sc), a.states[0 : a.spf], a.wrenches[0 : a.spf],
+                       a.frames, a.spf, a.dt)  # fmt: skip
 
 
 _HELPER = """
