@@ -90,7 +90,8 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     of ``frames`` LiDAR frames (:func:`hexavoid.sim.loop.sense` and
     :func:`hexavoid.sim.loop.frame_step`, as the loop runs them) on a cloud of ``n_points``
     (see :data:`FRAME_CLOUD`)."""
-    surface = sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points)))
+    # rows x, y, z, as the loop's inputs hold a surface
+    surface = np.ascontiguousarray(sphere_surface_points(1.0, np.sqrt(4.0 * np.pi / n_points)).T)
     lp, gp = LidarParams(), GuidanceParams()
     lid = pack_lidar(lp)
     x = np.zeros(N_STATE)

@@ -51,10 +51,11 @@ def build_obstacles(sc: Scenario) -> list[Obstacle]:
 
 
 def frame_work(surfaces: tuple) -> tuple:
-    """The scratch space of a frame, allocated once a run: room for every surface point at once
+    """The scratch space of a frame, allocated once a run: room for every point of the
+    ``surfaces`` (each (3, n)) at once
     (:func:`~hexavoid.sim.loop.sense`), and the farthest-pair search's arrays for as many
     (:func:`~hexavoid.sim.loop.frame_step`)."""
-    n = max(1, sum(s.shape[0] for s in surfaces))
+    n = max(1, sum(s.shape[1] for s in surfaces))
     return np.empty((n, 3)), farthest_pair_work(n)
 
 
@@ -134,7 +135,9 @@ def loop_inputs(
     t_frames_s = np.arange(n_frames) * spf * dt
     motions = np.array([ob.motion(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 6)
     centres, velocities = motions[:, :, 0:3].copy(), motions[:, :, 3:6].copy()
-    surfaces = tuple(ob.surface_body for ob in obstacles) or (np.empty((0, 3)),)
+    # the surfaces as rows x, y, z, as the LiDAR test takes them
+    surfaces = tuple(np.ascontiguousarray(ob.surface_body.T) for ob in obstacles)
+    surfaces = surfaces or (np.empty((3, 0)),)
     vehicle = (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
                allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
     if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):
