@@ -87,8 +87,8 @@ class SimResult:
         # goal reached: first time at rest (below goal_speed_mps) within the tolerance of the
         # goal after the last avoidance interval, as the stop rule judges it
         t_after = avoid[-1][1] if avoid else 0.0
-        r = np.column_stack((tr["x_ned_m"], tr["y_ned_m"], tr["z_ned_m"]))
-        near = np.linalg.norm(r - np.asarray(self.goal_ned_m), axis=1) <= self.goal_tolerance_m
+        dx, dy, dz = (tr[f"{a}_ned_m"] - g for a, g in zip("xyz", self.goal_ned_m, strict=True))
+        near = np.sqrt(dx * dx + dy * dy + dz * dz) <= self.goal_tolerance_m
         at_rest = tr["speed_mps"] < self.goal_speed_mps
         reached = np.flatnonzero(near & at_rest & (t >= t_after - 1e-9))
         speed = tr["speed_mps"][np.isfinite(tr["speed_mps"])]
