@@ -132,9 +132,9 @@ def loop_inputs(
     x = np.zeros(N_STATE)
     x[0:3] = sc.uav.position_ned_m
     x[8] = math.radians(sc.uav.yaw_deg)
-    t_frames_s = np.arange(n_frames) * spf * dt
-    motions = np.array([ob.motion(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 6)
-    centres, velocities = motions[:, :, 0:3].copy(), motions[:, :, 3:6].copy()
+    t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
+    centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
+    velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
     # the surfaces as rows x, y, z, as the LiDAR test takes them
     surfaces = tuple(np.ascontiguousarray(ob.surface_body.T) for ob in obstacles)
     surfaces = surfaces or (np.empty((3, 0)),)

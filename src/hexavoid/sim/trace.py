@@ -9,7 +9,7 @@ import numpy as np
 from hexavoid.frames import dcm, ned_from_body
 from hexavoid.jit import njit
 from hexavoid.sim.result import TRACE_COLUMNS
-from hexavoid.world.obstacles import Obstacle, motion_ned
+from hexavoid.world.obstacles import Obstacle
 
 __all__ = ["assemble_trace", "FRAME_COLUMNS"]
 
@@ -25,8 +25,9 @@ def _trace_rows(
     obstacle: tuple,
 ) -> np.ndarray:  # fmt: skip
     """The trace as the rows of one array (len(TRACE_COLUMNS), n), in one pass over the steps.
-    ``obstacle`` = (r0, v0, a, radius, present); with none, its columns are NaN."""
-    r0, v0, a, radius, present = obstacle
+    ``obstacle`` = (r (n, 3), v (n, 3), a (3,), radius, present); with none, its columns are
+    NaN."""
+    r_obs, v_obs, a, radius, present = obstacle
     n = states.shape[0]
     out = np.empty((_N_COLUMNS, n))
     for k in range(n):
@@ -46,10 +47,9 @@ def _trace_rows(
             out[25:34, k] = np.nan
             out[49, k] = np.nan
             continue
-        m = motion_ned(r0, v0, a, k * dt_s)
         for i in range(3):
-            out[25 + i, k], out[28 + i, k], out[31 + i, k] = m[i], m[3 + i], a[i]
-        dx, dy, dz = x[0] - m[0], x[1] - m[1], x[2] - m[2]
+            out[25 + i, k], out[28 + i, k], out[31 + i, k] = r_obs[k, i], v_obs[k, i], a[i]
+        dx, dy, dz = x[0] - r_obs[k, 0], x[1] - r_obs[k, 1], x[2] - r_obs[k, 2]
         gap = math.sqrt(dx * dx + dy * dy + dz * dz) - radius
         out[49, k] = 0.0 if gap <= 0.0 else gap  # separation: 0 at contact (NaN stays)
     return out
@@ -62,9 +62,10 @@ def assemble_trace(
     """Columns named by :data:`TRACE_COLUMNS`, one row per 100 Hz step of ``states``; the
     obstacle's are those of the first obstacle."""
     if obstacles:
-        ob = obstacles[0]
-        obstacle = (ob.r0_ned, ob.v0_ned, ob.a_ned, ob.radius_m, True)
+        ob, t_s = obstacles[0], (np.arange(states.shape[0]) * dt_s)[:, None]
+        obstacle = (ob.position(t_s), ob.velocity(t_s), ob.a_ned, ob.radius_m, True)
     else:
-        obstacle = (np.zeros(3), np.zeros(3), np.zeros(3), 0.0, False)
+        empty = np.empty((0, 3))
+        obstacle = (empty, empty, np.zeros(3), 0.0, False)
     rows = _trace_rows(states, wrenches, frames, steps_per_frame, dt_s, obstacle)
     return dict(zip(TRACE_COLUMNS, rows, strict=True))
