@@ -42,24 +42,25 @@ def visible_points_of(
     cloud: np.ndarray, origin_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray
 ) -> np.ndarray:
     """The points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid (a new array)."""
-    out = np.empty(cloud.shape)
-    return out[: visible_points_into(np.ascontiguousarray(cloud.T), origin_ned, x_uav, lid, out)]
+    out, inside = np.empty(cloud.shape), np.empty(cloud.shape[0], dtype=np.bool_)
+    xyz = np.ascontiguousarray(cloud.T)
+    return out[: visible_points_into(xyz, origin_ned, x_uav, lid, out, inside)]
 
 
 @njit
 def visible_points_into(
     xyz: np.ndarray, origin_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray,
-    out: np.ndarray,
+    out: np.ndarray, inside: np.ndarray,
 ) -> int:  # fmt: skip
     """Write the points ``xyz + origin_ned`` [m, NED] inside the FoV pyramid to the first rows
     of ``out`` (n, 3), in order; returns their number. ``xyz`` (3, n) holds a cloud's x, y
     and z as rows (an obstacle's surface about its centre, and ``origin_ned`` the centre),
-    so that the test of every point, in a first pass, runs on SIMD lanes."""
+    so that the test of every point, a first pass into the booleans ``inside`` (n,), runs on
+    SIMD lanes."""
     c = dcm(x_uav[6], x_uav[7], x_uav[8])
     rng, tan_h, tan_v = lid[L_RANGE], lid[L_TAN_H], lid[L_TAN_V]
     ox, oy, oz = origin_ned[0] - x_uav[0], origin_ned[1] - x_uav[1], origin_ned[2] - x_uav[2]
     X, Y, Z = xyz[0], xyz[1], xyz[2]
-    inside = np.empty(X.shape[0], dtype=np.bool_)
     for i in range(X.shape[0]):
         xb, yb, zb = body_from_ned(c, X[i] + ox, Y[i] + oy, Z[i] + oz)
         inside[i] = (xb > 0.0) & (xb <= rng) & (abs(yb) <= xb * tan_h) & (abs(zb) <= xb * tan_v)

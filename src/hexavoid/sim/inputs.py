@@ -51,12 +51,12 @@ def build_obstacles(sc: Scenario) -> list[Obstacle]:
 
 
 def frame_work(surfaces: tuple) -> tuple:
-    """The scratch space of a frame, allocated once a run: room for every point of the
-    ``surfaces`` (each (3, n)) at once
-    (:func:`~hexavoid.sim.loop.sense`), and the farthest-pair search's arrays for as many
+    """The scratch space of a frame, allocated once a run: for the LiDAR test
+    (:func:`~hexavoid.sim.loop.sense`) room for every point of the ``surfaces`` (each (3, n))
+    and a flag for each, and the farthest-pair search's arrays for as many points
     (:func:`~hexavoid.sim.loop.frame_step`)."""
     n = max(1, sum(s.shape[1] for s in surfaces))
-    return np.empty((n, 3)), farthest_pair_work(n)
+    return (np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n)
 
 
 def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) -> tuple:

@@ -39,14 +39,16 @@ RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED = 0, 1, 2
 
 @njit
 def sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
-          lid: np.ndarray, buf: np.ndarray) -> np.ndarray:  # fmt: skip
-    """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf``; spheres out of
-    reach are skipped."""
+          lid: np.ndarray, buf: tuple) -> np.ndarray:  # fmt: skip
+    """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf[0]`` (``buf`` of
+    :func:`~hexavoid.sim.inputs.frame_work`); spheres out of reach are skipped."""
+    points, inside = buf
     total = 0
     for i in range(radii.shape[0]):
         if could_see_sphere(centres[i, f], radii[i], x, lid):
-            total += visible_points_into(surfaces[i], centres[i, f], x, lid, buf[total:])
-    return buf[:total]
+            total += visible_points_into(surfaces[i], centres[i, f], x, lid, points[total:],
+                                         inside)  # fmt: skip
+    return points[:total]
 
 
 @njit
