@@ -22,12 +22,11 @@ from typing import Any
 import numba
 import numpy as np
 
-from hexavoid.forking import can_fork
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
-from hexavoid.sensing.lidar import pack_lidar
+from hexavoid.sensing.lidar import pack_lidar, xyz_rows
 from hexavoid.sim.inputs import frame_work, guidance_state, track_state
 from hexavoid.sim.loop import frame_step, sense, simulate
 from hexavoid.sim.scenario import load_scenario
@@ -90,8 +89,7 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     of ``frames`` LiDAR frames (:func:`hexavoid.sim.loop.sense` and
     :func:`hexavoid.sim.loop.frame_step`, as the loop runs them) on a cloud of ``n_points``
     (see :data:`FRAME_CLOUD`)."""
-    # rows x, y, z, as the loop's inputs hold a surface
-    surface = np.ascontiguousarray(sphere_surface_points(1.0, np.sqrt(4.0 * np.pi / n_points)).T)
+    surface = xyz_rows(sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points))))
     lp, gp = LidarParams(), GuidanceParams()
     lid = pack_lidar(lp)
     x = np.zeros(N_STATE)
@@ -134,10 +132,11 @@ def campaign_wall(n: int = 500, workers: int | None = None, spec: str = "sim3") 
     """Wall time [s] of a fresh ``n``-scenario campaign on ``workers`` processes (all cores),
     and where the workers fork from (see :mod:`hexavoid.campaign.pool`): this process, which
     has the kernels loaded then, or the fork server."""
+    from hexavoid.campaign.pool import forks_here
     from hexavoid.campaign.runner import default_workers, run_campaign
 
     workers = workers or default_workers()
-    fork_from = "this process" if can_fork() else "the fork server"
+    fork_from = "this process" if forks_here() else "the fork server"
     with tempfile.TemporaryDirectory(prefix="hexavoid-bench-") as out:
         t0 = time.perf_counter()
         run_campaign(spec, n=n, workers=workers, out=Path(out), force=True, progress=False)

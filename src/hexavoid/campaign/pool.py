@@ -21,13 +21,18 @@ from multiprocessing.context import BaseContext
 
 from hexavoid.forking import can_fork
 
-__all__ = ["local_pool"]
+__all__ = ["local_pool", "forks_here"]
+
+
+def forks_here() -> bool:
+    """Whether :func:`local_pool`'s workers fork from this process (else from the server)."""
+    return can_fork()
 
 
 def local_pool(workers: int) -> ProcessPoolExecutor:
     """A pool of ``workers`` processes that start with the kernels loaded (see the module)."""
     ctx: BaseContext
-    if can_fork():
+    if forks_here():
         from hexavoid.campaign import batch  # noqa: F401  (what the workers run)
         from hexavoid.sim.warmup import warm_up
 

@@ -44,7 +44,8 @@ def mcnemar_p(only_a: int, only_b: int) -> float:
     ``2 P(X <= min)`` for ``X ~ Binomial(n, 1/2)``, ``n = only_a + only_b``, capped at 1 (the
     value of ``scipy.stats.binomtest``). Summed from the largest term down, each term from the
     one above (``C(n, k - 1) = C(n, k) k / (n - k + 1)``) until the rest cannot show. Written
-    out because importing scipy.special cost a campaign 0.1-0.2 s of its start."""
+    out because scipy.special brings in scipy's array-API layer, which with
+    :func:`hexavoid.jit.load_numba_target` cost a campaign 0.1-0.2 s of its start."""
     n, m = only_a + only_b, min(only_a, only_b)
     if 2 * m >= n:  # n = 0, or a tie: P(X <= n / 2) >= 1 / 2
         return 1.0

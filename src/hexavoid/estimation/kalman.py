@@ -34,7 +34,7 @@ def transition_matrix(dt_s: float, exact: bool) -> np.ndarray:
         [[1.0, dt_s, 0.5 * dt_s**2 if exact else 0.0], [0.0, 1.0, dt_s], [0.0, 0.0, 1.0]]
     )
     F = np.zeros((9, 9))
-    for a in range(0, 9, 3):  # one block per axis (np.kron(np.eye(3), block), 10x faster)
+    for a in range(0, 9, 3):  # one block per axis: np.kron(np.eye(3), block), 16 -> 2.4 us
         F[a : a + 3, a : a + 3] = block
     return F
 

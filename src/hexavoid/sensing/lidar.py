@@ -15,7 +15,7 @@ from hexavoid.jit import njit
 from hexavoid.params import LidarParams
 
 __all__ = ["pack_lidar", "visible_points", "visible_points_of", "visible_points_into",
-           "could_see_sphere"]  # fmt: skip
+           "xyz_rows", "could_see_sphere"]  # fmt: skip
 
 L_RANGE, L_TAN_H, L_TAN_V = 0, 1, 2
 
@@ -32,6 +32,12 @@ def pack_lidar(lp: LidarParams) -> np.ndarray:
 
 
 @njit
+def xyz_rows(cloud: np.ndarray) -> np.ndarray:
+    """A cloud (n, 3) as the rows x, y, z (3, n) that :func:`visible_points_into` takes."""
+    return np.ascontiguousarray(cloud.T)
+
+
+@njit
 def visible_points(points_ned: np.ndarray, x_uav: np.ndarray, lid: np.ndarray) -> np.ndarray:
     """The rows of ``points_ned`` (n, 3) inside the FoV pyramid of the UAV in state ``x_uav``."""
     return visible_points_of(points_ned, np.zeros(3), x_uav, lid)
@@ -43,8 +49,7 @@ def visible_points_of(
 ) -> np.ndarray:
     """The points ``cloud + origin_ned`` [m, NED] inside the FoV pyramid (a new array)."""
     out, inside = np.empty(cloud.shape), np.empty(cloud.shape[0], dtype=np.bool_)
-    xyz = np.ascontiguousarray(cloud.T)
-    return out[: visible_points_into(xyz, origin_ned, x_uav, lid, out, inside)]
+    return out[: visible_points_into(xyz_rows(cloud), origin_ned, x_uav, lid, out, inside)]
 
 
 @njit

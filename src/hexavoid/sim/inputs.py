@@ -16,7 +16,7 @@ from hexavoid.guidance.command import algorithm_code, new_memory
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
 from hexavoid.params import EstimatorParams
 from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, farthest_pair_work
-from hexavoid.sensing.lidar import pack_lidar
+from hexavoid.sensing.lidar import pack_lidar, xyz_rows
 from hexavoid.sim.scenario import Scenario
 from hexavoid.sim.trace import FRAME_COLUMNS
 from hexavoid.vehicle.control import pack_controller
@@ -135,9 +135,7 @@ def loop_inputs(
     t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
     centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
     velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    # the surfaces as rows x, y, z, as the LiDAR test takes them
-    surfaces = tuple(np.ascontiguousarray(ob.surface_body.T) for ob in obstacles)
-    surfaces = surfaces or (np.empty((3, 0)),)
+    surfaces = tuple(xyz_rows(ob.surface_body) for ob in obstacles) or (np.empty((3, 0)),)
     vehicle = (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
                allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
     if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):

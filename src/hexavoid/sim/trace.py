@@ -17,6 +17,13 @@ __all__ = ["assemble_trace", "FRAME_COLUMNS"]
 # cmd_x/y/z, cmd_psi (0:4), estimate (4:13), measured centre (13:16), r_s, n_visible, mode.
 FRAME_COLUMNS = 19
 _N_COLUMNS = len(TRACE_COLUMNS)  # the rows of _trace_rows are these columns, in this order
+# the first row of each block of columns
+_STATE, _V_NED, _SPEED, _CMD, _WRENCH, _OBS_R, _OBS_V, _OBS_A, _FRAME, _SEP = (
+    TRACE_COLUMNS.index(c) for c in (
+        "x_ned_m", "vn_ned_mps", "speed_mps", "cmd_x_ned_m", "thrust_N", "obs_x_ned_m",
+        "obs_vx_ned_mps", "obs_ax_ned_mps2", "est_x_ned_m", "separation_m",
+    )
+)  # fmt: skip
 
 
 @njit
@@ -34,24 +41,26 @@ def _trace_rows(
         x, f = states[k], k // spf
         out[0, k] = k * dt_s
         for i in range(12):
-            out[1 + i, k] = x[i]
+            out[_STATE + i, k] = x[i]
         vn, ve, vd = ned_from_body(dcm(x[6], x[7], x[8]), x[3], x[4], x[5])  # eq 1
-        out[13, k], out[14, k], out[15, k] = vn, ve, vd
-        out[16, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
+        out[_V_NED, k], out[_V_NED + 1, k], out[_V_NED + 2, k] = vn, ve, vd
+        out[_SPEED, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
         for i in range(4):
-            out[17 + i, k] = frames[f, i]  # the command
-            out[21 + i, k] = wrenches[k, i]
-        for i in range(15):
-            out[34 + i, k] = frames[f, 4 + i]  # estimate, measurement, r_s, n_visible, mode
+            out[_CMD + i, k] = frames[f, i]
+            out[_WRENCH + i, k] = wrenches[k, i]
+        for i in range(FRAME_COLUMNS - 4):  # estimate, measurement, r_s, n_visible, mode
+            out[_FRAME + i, k] = frames[f, 4 + i]
         if not present:
-            out[25:34, k] = np.nan
-            out[49, k] = np.nan
+            out[_OBS_R : _OBS_A + 3, k] = np.nan
+            out[_SEP, k] = np.nan
             continue
         for i in range(3):
-            out[25 + i, k], out[28 + i, k], out[31 + i, k] = r_obs[k, i], v_obs[k, i], a[i]
+            out[_OBS_R + i, k] = r_obs[k, i]
+            out[_OBS_V + i, k] = v_obs[k, i]
+            out[_OBS_A + i, k] = a[i]
         dx, dy, dz = x[0] - r_obs[k, 0], x[1] - r_obs[k, 1], x[2] - r_obs[k, 2]
         gap = math.sqrt(dx * dx + dy * dy + dz * dz) - radius
-        out[49, k] = 0.0 if gap <= 0.0 else gap  # separation: 0 at contact (NaN stays)
+        out[_SEP, k] = 0.0 if gap <= 0.0 else gap  # separation: 0 at contact (NaN stays)
     return out
 
 

@@ -90,7 +90,8 @@ def compile_part(part: str) -> None:
     if part not in COMPILE_PARTS:
         raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
     sc = warm_up_scenario(Algorithm.PROPOSED)
-    a = loop_inputs(sc, build_obstacles(sc))
+    obstacles = build_obstacles(sc)
+    a = loop_inputs(sc, obstacles)
     x, centre = a.x, np.zeros(3)
     if part in ("perception", "frame"):
         pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0])
@@ -107,8 +108,8 @@ def compile_part(part: str) -> None:
     else:
         veh, ctl, B, B_pinv = a.vehicle
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
-        assemble_trace(build_obstacles(sc), a.states[0 : a.spf], a.wrenches[0 : a.spf],
-                       a.frames, a.spf, a.dt)  # fmt: skip
+        assemble_trace(obstacles, a.states[0 : a.spf], a.wrenches[0 : a.spf], a.frames, a.spf,
+                       a.dt)  # fmt: skip
 
 
 _HELPER = """
@@ -151,8 +152,8 @@ def _compile_on_two_cores() -> None:
 
 
 def warm_up(notice_after_s: float = 3.0) -> None:
-    """Run the warm-up scenario once per avoidance algorithm (0.2-0.45 s with a warm cache,
-    nearly all of it numba loading the kernels).
+    """Run the warm-up scenario once per avoidance algorithm (0.19-0.22 s with a warm cache,
+    nearly all of it numba loading its target and the kernels).
 
     On a cold cache numba compiles the closed loop first, on two cores; when the warm-up is
     still running after ``notice_after_s`` it says so once on stderr, so that a first run
