@@ -22,6 +22,8 @@ from hexavoid.perception.bounding import (
     farthest_pair_work,
 )
 from hexavoid.sensing.lidar import pack_lidar, visible_points
+from hexavoid.sim.loop import simulate
+from hexavoid.sim.scenario import load_scenario
 from hexavoid.world.obstacles import sphere_surface_points
 
 BRUTE_MAX_N = 96  # farthest_pair checks every pair up to this size, then searches windows
@@ -120,6 +122,21 @@ def test_bounding_sphere_eqs_17_18_on_a_known_pair() -> None:
         centre, radius = bounding_sphere(P, mode, farthest_pair_work(P.shape[0]))
         np.testing.assert_array_equal(centre, [1.0, 0.0, 0.0])  # eq 17: the midpoint
         assert radius == 1.0  # eq 18: half the distance; every other point is inside
+
+
+def test_a_runs_measured_spheres_lie_inside_the_obstacle() -> None:
+    """In the trace of Sim II, each frame's measured sphere (eqs 17-18 of the points returned)
+    has the midpoint of two surface points as centre: inside the obstacle, its radius at most
+    the obstacle's; a frame that returned no point has none."""
+    sc = load_scenario("sim2")
+    spf, r_obs = sc.steps_per_frame, sc.obstacles[0].radius_m
+    tr = {name: column[::spf] for name, column in simulate(sc).trace.items()}  # frame starts
+    seen = tr["n_visible"] > 0
+    assert seen.sum() > 10 and np.isnan(tr["meas_r_m"][~seen]).all()
+    offset = np.column_stack([tr[f"meas_{a}_ned_m"] - tr[f"obs_{a}_ned_m"] for a in "xyz"])[seen]
+    radius = tr["meas_r_m"][seen]
+    assert (radius > 0.0).all() and (radius <= r_obs * (1 + 1e-12)).all()
+    assert (np.linalg.norm(offset, axis=1) <= r_obs * (1 + 1e-12)).all()
 
 
 def test_farthest_pair_sphere_can_miss_points() -> None:

@@ -19,14 +19,15 @@ from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.loop import sense, frame_step, run_frames
+from hexavoid.sim.loop import sense, perceive, frame_step, run_frames
 import hexavoid.sim.warmup as warmup
 import sys
 if sys.argv[1:] == ["failing-helper"]:
     warmup._HELPER = "raise SystemExit(3)"
 warmup.warm_up(notice_after_s=3600.0)
 kernels = dict(sense=sense, bounding_sphere=bounding_sphere, track_step=track_step,
-               guidance_step=guidance_step, fly=fly, frame_step=frame_step, run_frames=run_frames)
+               guidance_step=guidance_step, fly=fly, perceive=perceive, frame_step=frame_step,
+               run_frames=run_frames)
 print(json.dumps({name: [len(k.stats.cache_hits), len(k.stats.cache_misses)]
                   for name, k in kernels.items()}))
 """
@@ -41,7 +42,7 @@ def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
     hit, miss, untouched = [1, 0], [0, 1], [0, 0]
     # compiled by the helper process (perception, then the frame), loaded here; the bounding
     # sphere comes inside the frame's machine code
-    assert stats["sense"] == stats["frame_step"] == hit
+    assert stats["sense"] == stats["perceive"] == stats["frame_step"] == hit
     assert stats["bounding_sphere"] == untouched
     # compiled here (decision, flight), the frame loop last
     assert stats["track_step"] == stats["guidance_step"] == stats["fly"] == miss

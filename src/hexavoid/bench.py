@@ -28,7 +28,7 @@ from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, Vehi
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
 from hexavoid.sim.inputs import frame_work, guidance_state, track_state
-from hexavoid.sim.loop import frame_step, sense, simulate
+from hexavoid.sim.loop import frame_step, perceive, sense, simulate
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
@@ -87,7 +87,8 @@ def closed_loop(
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     """Wall times (frames, 2) of the sensing and of the perception + filter + guidance of each
     of ``frames`` LiDAR frames (:func:`hexavoid.sim.loop.sense` and
-    :func:`hexavoid.sim.loop.frame_step`, as the loop runs them) on a cloud of ``n_points``
+    :func:`~hexavoid.sim.loop.perceive` and :func:`~hexavoid.sim.loop.frame_step`, as the loop
+    runs them) on a cloud of ``n_points``
     (see :data:`FRAME_CLOUD`)."""
     surface = xyz_rows(sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points))))
     lp, gp = LidarParams(), GuidanceParams()
@@ -105,8 +106,8 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
         t0 = time.perf_counter()
         pts = sense(x, f, (surface,), centres, radii, lid, buf)
         t1 = time.perf_counter()
-        frame_step(pts, x, v_ned, f * lp.period_s, ENCLOSE_FARTHEST_PAIR, track, guidance,
-                   fp_work)  # fmt: skip
+        seen, centre, radius = perceive(pts, ENCLOSE_FARTHEST_PAIR, fp_work)
+        frame_step(seen, centre, radius, x, v_ned, f * lp.period_s, track, guidance)
         out[f] = t1 - t0, time.perf_counter() - t1
     return out
 

@@ -17,8 +17,9 @@ import pyarrow as pa
 from hexavoid.campaign.montecarlo import Encounter, draw_encounter, encounter_scenario, scenario_rng
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
-from hexavoid.sim.inputs import Nominal
-from hexavoid.sim.loop import nominal_flight, simulate
+from hexavoid.guidance.options import Algorithm
+from hexavoid.sim.inputs import Nominal, Sighting
+from hexavoid.sim.loop import nominal_flight, simulate_sighted
 
 __all__ = ["run_batch", "scenario_rows"]
 
@@ -51,7 +52,8 @@ def scenario_rows(
     spec: CampaignSpec, seed: int, index: int, nominal: Nominal | None = None
 ) -> list[dict[str, Any]]:
     """The rows of scenario ``index``, one per algorithm, all on the same drawn encounter;
-    ``nominal``, the :func:`~hexavoid.sim.loop.nominal_flight` of ``spec.base``, saves time."""
+    ``nominal``, the :func:`~hexavoid.sim.loop.nominal_flight` of ``spec.base``, saves time,
+    as does the sighting of its first run, given to the others."""
     try:
         enc = draw_encounter(scenario_rng(seed, index), spec)
     except ValueError as err:
@@ -59,23 +61,26 @@ def scenario_rows(
             {"index": index, "algorithm": a.value, "excluded": False, "error": _describe(err)}
             for a in spec.algorithms
         ]
-    rows = []
-    for algo in spec.algorithms:
-        row: dict[str, Any] = {"index": index, "algorithm": algo.value, **_draw_fields(enc)}
-        rows.append(row)
-        if enc.excluded:
-            continue
+    rows = {a: {"index": index, "algorithm": a.value, **_draw_fields(enc)} for a in spec.algorithms}
+    if enc.excluded:
+        return list(rows.values())
+    # the run that never avoids first: every other run sees what it saw until it avoids
+    sighting: Sighting | None = None
+    for algo in sorted(spec.algorithms, key=lambda a: a is not Algorithm.NONE):
+        row = rows[algo]
         wall0 = time.perf_counter()
         try:
-            result = simulate(encounter_scenario(spec, index, enc, algo), nominal)
+            result, seen = simulate_sighted(encounter_scenario(spec, index, enc, algo), nominal,
+                                            sighting)  # fmt: skip
         except Exception as err:  # recorded with its error; the campaign goes on
             row["error"] = _describe(err)
         else:
+            sighting = seen if sighting is None else sighting
             row.update({k: result.summary[k] for k in _OUTCOME})
             sep = result.trace["separation_m"][:: spec.series_stride]
             row["separation_m"] = sep.astype(np.float32)
         row["wall_time_s"] = time.perf_counter() - wall0
-    return rows
+    return list(rows.values())
 
 
 def run_batch(spec: CampaignSpec, seed: int, indices: Sequence[int]) -> pa.Table:

@@ -25,20 +25,36 @@ from hexavoid.vehicle.mixer import allocation_matrix, allocation_pinv
 from hexavoid.world.obstacles import Obstacle, sphere_surface_points
 
 __all__ = [
-    "build_obstacles",
+    "World",
+    "build_world",
     "frame_work",
     "track_state",
     "guidance_state",
     "LoopInputs",
     "Nominal",
     "nominal_of",
+    "Sighting",
+    "sighting_of",
     "loop_inputs",
 ]
 
 
-def build_obstacles(sc: Scenario) -> list[Obstacle]:
-    """The obstacles of ``sc``, each with its surface point cloud."""
-    return [
+class World(NamedTuple):
+    """A scenario's obstacles as the loop reads them, built once and read only, so that the
+    runs of one encounter can share them; with the frame's scratch space sized for them."""
+
+    obstacles: list[Obstacle]
+    surfaces: tuple  # each obstacle's surface points about its centre, as rows x, y, z (3, n)
+    centres: np.ndarray  # (obstacles, frames, 3) [m, NED] at the frame times
+    velocities: np.ndarray  # (obstacles, frames, 3) [m/s, NED]
+    radii: np.ndarray  # (obstacles,) [m]
+    work: tuple  # frame_work(surfaces)
+
+
+def build_world(sc: Scenario) -> World:
+    """The obstacles of ``sc``, each with its surface point cloud, and their motion at the
+    frame times."""
+    obstacles = [
         Obstacle(
             radius_m=o.radius_m,
             r0_ned=np.array(o.position_ned_m),
@@ -48,6 +64,13 @@ def build_obstacles(sc: Scenario) -> list[Obstacle]:
         )
         for o in sc.obstacles
     ]
+    n_frames = sc.n_steps // sc.steps_per_frame
+    t_frames_s = (np.arange(n_frames) * sc.steps_per_frame * sc.controller.dt_s)[:, None]
+    centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
+    velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
+    surfaces = tuple(xyz_rows(ob.surface_body) for ob in obstacles) or (np.empty((3, 0)),)
+    radii = np.array([ob.radius_m for ob in obstacles])
+    return World(obstacles, surfaces, centres, velocities, radii, frame_work(surfaces))
 
 
 def frame_work(surfaces: tuple) -> tuple:
@@ -91,6 +114,7 @@ class LoopInputs(NamedTuple):
     guidance: tuple
     stop: tuple
     nominal: tuple
+    sighted: tuple
     states: np.ndarray
     wrenches: np.ndarray
     frames: np.ndarray
@@ -116,38 +140,59 @@ def nominal_of(inputs: LoopInputs, n_frames: int) -> Nominal:
                    _flight_dependencies(inputs.vehicle, inputs.dt, inputs.spf))  # fmt: skip
 
 
+class Sighting(NamedTuple):
+    """What the LiDAR of a run saw, frame by frame, and the world it saw: a run of another
+    algorithm on the same encounter sees the same in every frame it starts in the same state
+    (:func:`~hexavoid.sim.loop.simulate_sighted`)."""
+
+    flight: tuple  # the ``sighted`` argument of run_frames: (states, frames, n_frames)
+    world: World
+    depends_on: tuple  # the obstacles, the LiDAR, the bounding and the frame times
+
+
+def _sighting_dependencies(sc: Scenario) -> tuple:
+    return (sc.obstacles, sc.lidar, sc.guidance.bounding, sc.controller.dt_s,
+            sc.steps_per_frame, sc.n_steps)  # fmt: skip
+
+
+def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> Sighting:
+    """The frames that ``run_frames`` flew into ``inputs`` (``k_end`` steps), as a sighting."""
+    n_frames = -(-k_end // inputs.spf)  # the frame a run stopped in was sensed too
+    return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc))
+
+
 _NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, FRAME_COLUMNS)), 0)
+_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0)
 
 
 def loop_inputs(
-    sc: Scenario, obstacles: list[Obstacle], nominal: Nominal | None = None
+    sc: Scenario, world: World, nominal: Nominal | None = None, sighting: Sighting | None = None
 ) -> LoopInputs:
-    """The arguments of ``run_frames`` for ``sc``: the UAV at rest at its start, the packed
-    parameters, the obstacles' centres and velocities at every frame, ``nominal``'s flight
-    (ValueError when another vehicle or controller flew it), and the output arrays, filled
-    with NaN."""
+    """The arguments of ``run_frames`` for ``sc`` in ``world``: the UAV at rest at its start,
+    the packed parameters, ``nominal``'s flight (ValueError when another vehicle or controller
+    flew it), ``sighting``'s frames (ValueError when it saw other obstacles or with another
+    LiDAR), and the output arrays, filled with NaN."""
     gp = sc.guidance
     dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
     n_frames = n_total // spf
     x = np.zeros(N_STATE)
     x[0:3] = sc.uav.position_ned_m
     x[8] = math.radians(sc.uav.yaw_deg)
-    t_frames_s = (np.arange(n_frames) * spf * dt)[:, None]
-    centres = np.array([ob.position(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    velocities = np.array([ob.velocity(t_frames_s) for ob in obstacles]).reshape(-1, n_frames, 3)
-    surfaces = tuple(xyz_rows(ob.surface_body) for ob in obstacles) or (np.empty((3, 0)),)
+    if sighting is not None and sighting.depends_on != _sighting_dependencies(sc):
+        raise ValueError("the sighting was made of other obstacles, or by another LiDAR")
     vehicle = (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
                allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
     if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):
         raise ValueError("the nominal flight was flown by another vehicle or controller")
     return LoopInputs(
-        x, spf, dt, vehicle, pack_lidar(sc.lidar), surfaces,
-        centres, velocities, np.array([ob.radius_m for ob in obstacles]),
+        x, spf, dt, vehicle, pack_lidar(sc.lidar), world.surfaces,
+        world.centres, world.velocities, world.radii,
         ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR,
         track_state(sc.estimator, sc.lidar.period_s, gp.exact_transition),
         guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8]),
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
+        _NO_SIGHTING if sighting is None else sighting.flight,
         np.full((n_total, N_STATE), np.nan), np.full((n_total, 4), np.nan),
-        np.full((n_frames, FRAME_COLUMNS), np.nan), frame_work(surfaces),
+        np.full((n_frames, FRAME_COLUMNS), np.nan), world.work,
     )  # fmt: skip

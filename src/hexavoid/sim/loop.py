@@ -10,6 +10,9 @@ away from the goal, it flies the flight it would fly with no obstacle at all, an
 never avoids flies it throughout. :func:`nominal_flight` flies that once; given to
 :func:`simulate`, each frame whose state and command are bit for bit the nominal flight's is
 copied from it instead of flown: the same numbers, since the 100 Hz part depends on nothing else.
+Likewise, it flies every encounter with each algorithm, and until they turn away the runs see
+the same: :func:`simulate_sighted` copies what another run's LiDAR saw in each frame that it
+starts in the same state, instead of sensing and bounding it again.
 """
 
 from __future__ import annotations
@@ -26,13 +29,30 @@ from hexavoid.jit import copy_into, njit
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.inputs import Nominal, build_obstacles, loop_inputs, nominal_of
+from hexavoid.sim.inputs import (
+    Nominal,
+    Sighting,
+    build_world,
+    loop_inputs,
+    nominal_of,
+    sighting_of,
+)
 from hexavoid.sim.result import ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
-from hexavoid.sim.trace import assemble_trace
+from hexavoid.sim.trace import (
+    FRAME_CMD,
+    FRAME_EST,
+    FRAME_MEAS,
+    FRAME_MEAS_R,
+    FRAME_MODE,
+    FRAME_N_VISIBLE,
+    FRAME_R_S,
+    assemble_trace,
+)
 from hexavoid.vehicle.dynamics import velocity_ned
 
-__all__ = ["simulate", "run_frames", "sense", "frame_step", "nominal_flight"]
+__all__ = ["simulate", "simulate_sighted", "run_frames", "sense", "perceive", "frame_step",
+           "nominal_flight"]  # fmt: skip
 
 RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED = 0, 1, 2
 
@@ -65,26 +85,31 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
 
 
 @njit
+def perceive(pts: np.ndarray, enclose: int, fp_work: tuple) -> tuple[bool, np.ndarray, float]:
+    """Whether the LiDAR returned any of the points ``pts`` (n, 3), and their bounding
+    sphere's centre [m, NED] and radius [m] (zeros when none). ``fp_work`` is
+    :func:`farthest_pair_work` of enough points."""
+    if pts.shape[0] == 0:
+        return False, np.zeros(3), 0.0
+    centre, radius = bounding_sphere(pts, enclose, fp_work)
+    return True, centre, radius
+
+
+@njit
 def frame_step(
-    pts: np.ndarray, x: np.ndarray, v_ned: np.ndarray, t_s: float, enclose: int, track: tuple,
-    guidance: tuple, fp_work: tuple,
-) -> tuple[bool, np.ndarray, int, np.ndarray, float]:  # fmt: skip
-    """One LiDAR frame after sensing: bound the points ``pts`` (n, 3) the LiDAR returned,
-    estimate, decide. Returns whether any point was seen, the measured centre, the guidance
-    mode, r_cmd_ned and psi_cmd. ``fp_work`` is :func:`farthest_pair_work` of enough points."""
+    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
+    track: tuple, guidance: tuple,
+) -> tuple[int, np.ndarray, float]:  # fmt: skip
+    """One LiDAR frame after perception (:func:`perceive`): estimate, decide. Returns the
+    guidance mode, r_cmd_ned and psi_cmd."""
     xh, P, meta, F, Q, R, period_s, init_first, update_first, delay = track
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
-    seen = pts.shape[0] > 0
-    centre, radius = np.zeros(3), 0.0
-    if seen:
-        centre, radius = bounding_sphere(pts, enclose, fp_work)
     track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first,
                update_first)  # fmt: skip
-    mode, r_cmd, psi_cmd = guidance_step(
+    return guidance_step(
         algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
         seen, centre, radius, d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip
-    return seen, centre, mode, r_cmd, psi_cmd
 
 
 @njit
@@ -94,27 +119,40 @@ def _same(a: float, b: float) -> bool:
 
 
 @njit
+def _same_state(x: np.ndarray, states: np.ndarray, k: int) -> bool:
+    for i in range(x.shape[0]):
+        if not _same(x[i], states[k, i]):
+            return False
+    return True
+
+
+@njit
+def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
+    """Whether ``sighted`` (a :class:`~hexavoid.sim.inputs.Sighting`'s frames) started frame
+    ``f`` (first step ``k0``) in the state ``x``, and so saw what this run sees in it."""
+    states, _, n_frames = sighted
+    return f < n_frames and _same_state(x, states, k0)
+
+
+@njit
 def _follows(nominal: tuple, f: int, k0: int, x: np.ndarray, r_cmd: np.ndarray,
              psi_cmd: float) -> bool:  # fmt: skip
     """Whether frame ``f`` (first step ``k0``) starts in the state and with the command of
     ``nominal`` (:func:`nominal_flight`), and ``nominal`` holds the state after it."""
     states, _, frames, n_frames = nominal
-    if f + 1 >= n_frames or not _same(psi_cmd, frames[f, 3]):
+    if f + 1 >= n_frames or not _same(psi_cmd, frames[f, FRAME_CMD + 3]):
         return False
     for i in range(3):
-        if not _same(r_cmd[i], frames[f, i]):
+        if not _same(r_cmd[i], frames[f, FRAME_CMD + i]):
             return False
-    for i in range(x.shape[0]):
-        if not _same(x[i], states[k0, i]):
-            return False
-    return True
+    return _same_state(x, states, k0)
 
 
 @njit
 def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
-    track: tuple, guidance: tuple, stop: tuple, nominal: tuple,
+    track: tuple, guidance: tuple, stop: tuple, nominal: tuple, sighted: tuple,
     states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray, work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
@@ -122,7 +160,8 @@ def run_frames(
     ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, Q, R, period_s,
     init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
     safety_margin_m, hold_s, memory); ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
-    ``nominal`` = (states, wrenches, frames, n_frames) of a nominal flight (n_frames 0: none).
+    ``nominal`` = (states, wrenches, frames, n_frames) of a nominal flight (n_frames 0: none);
+    ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`.
     """
     veh, ctl, B, B_pinv = vehicle
     xh, meta, d_sm, goal = track[0], track[2], guidance[3], guidance[2]
@@ -131,19 +170,27 @@ def run_frames(
         k0 = f * spf
         t_s = k0 * dt
         v_ned = velocity_ned(x)
-        pts = sense(x, f, surfaces, centres, radii, lid, work[0])
-        seen, centre, mode, r_cmd, psi_cmd = frame_step(
-            pts, x, v_ned, t_s, enclose, track, guidance, work[1]
-        )
+        if _seen_before(sighted, f, k0, x):
+            saw = sighted[1][f]
+            n_seen = int(saw[FRAME_N_VISIBLE])
+            seen, centre, radius = n_seen > 0, np.zeros(3), 0.0
+            if seen:
+                centre, radius = saw[FRAME_MEAS : FRAME_MEAS + 3].copy(), saw[FRAME_MEAS_R]
+        else:
+            pts = sense(x, f, surfaces, centres, radii, lid, work[0])
+            n_seen = pts.shape[0]
+            seen, centre, radius = perceive(pts, enclose, work[1])
+        mode, r_cmd, psi_cmd = frame_step(seen, centre, radius, x, v_ned, t_s, track, guidance)
         row = frames[f]
-        copy_into(row[0:3], r_cmd)
-        row[3] = psi_cmd
+        copy_into(row[FRAME_CMD : FRAME_CMD + 3], r_cmd)
+        row[FRAME_CMD + 3] = psi_cmd
         if meta[M_STARTED] > 0.0:
-            copy_into(row[4:13], xh)
-            row[16] = meta[M_RADIUS] + d_sm
+            copy_into(row[FRAME_EST:FRAME_MEAS], xh)
+            row[FRAME_R_S] = meta[M_RADIUS] + d_sm
         if seen:
-            copy_into(row[13:16], centre)
-        row[17], row[18] = pts.shape[0], mode
+            copy_into(row[FRAME_MEAS : FRAME_MEAS + 3], centre)
+            row[FRAME_MEAS_R] = radius
+        row[FRAME_N_VISIBLE], row[FRAME_MODE] = n_seen, mode
         if (
             stop_at_goal and mode != AVOID and f > 0
             and math.sqrt(np.sum((x[0:3] - goal) ** 2)) <= tol_m
@@ -173,7 +220,7 @@ def nominal_flight(sc: Scenario) -> Nominal:
         "guidance": sc.guidance.model_copy(update={"algorithm": Algorithm.NONE,
                                                    "stop_rule": "duration"}),
     })  # fmt: skip
-    inputs = loop_inputs(free, [])
+    inputs = loop_inputs(free, build_world(free))
     status, k_end = run_frames(*inputs)
     n_frames = k_end // inputs.spf if status == RUN_TIME_LIMIT else 0
     return nominal_of(inputs, n_frames)
@@ -182,14 +229,24 @@ def nominal_flight(sc: Scenario) -> Nominal:
 def simulate(sc: Scenario, nominal: Nominal | None = None) -> SimResult:
     """Run one scenario to its stop rule, its duration, or divergence; ``nominal`` (of
     :func:`nominal_flight`) only saves time, the result is the same with it or without."""
+    return simulate_sighted(sc, nominal)[0]
+
+
+def simulate_sighted(
+    sc: Scenario, nominal: Nominal | None = None, sighting: Sighting | None = None
+) -> tuple[SimResult, Sighting]:
+    """:func:`simulate`, and what the run's LiDAR saw. Given the ``sighting`` of a run of
+    another algorithm on the same encounter, each frame that starts in the state that one
+    started it in is not sensed and bounded again but copied: the same numbers, since what
+    the LiDAR returns depends only on the UAV's state and the obstacles at the frame."""
     wall0 = time.perf_counter()
     gp, dt, spf = sc.guidance, sc.controller.dt_s, sc.steps_per_frame
-    obstacles = build_obstacles(sc)
-    inputs = loop_inputs(sc, obstacles, nominal)
+    world = build_world(sc) if sighting is None else sighting.world
+    inputs = loop_inputs(sc, world, nominal, sighting)
     # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
     notes = [
         f"the UAV starts inside obstacle {i}: contact from t = 0"
-        for i, ob in enumerate(obstacles)
+        for i, ob in enumerate(world.obstacles)
         if ob.surface_distance(inputs.x[0:3], 0.0) == 0.0
     ]
     status, k_end = run_frames(*inputs)
@@ -197,14 +254,15 @@ def simulate(sc: Scenario, nominal: Nominal | None = None) -> SimResult:
     if exit_status is ExitStatus.DIVERGED:
         t_div = (k_end - spf) * dt
         notes.append(f"state diverged between t={t_div:.2f} s and t={k_end * dt:.2f} s")
-    trace = assemble_trace(obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
+    trace = assemble_trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
                            inputs.frames, spf, dt)  # fmt: skip
-    return SimResult(
+    result = SimResult(
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,
         goal_tolerance_m=gp.goal_tolerance_m,
         goal_speed_mps=gp.goal_speed_mps,
         goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s, step_s=dt,
-        obstacle_radius_m=obstacles[0].radius_m if obstacles else None,
+        obstacle_radius_m=world.obstacles[0].radius_m if world.obstacles else None,
         wall_time_s=time.perf_counter() - wall0, message="; ".join(notes),
     )  # fmt: skip
+    return result, sighting_of(sc, world, inputs, k_end)

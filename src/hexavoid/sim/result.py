@@ -34,7 +34,7 @@ TRACE_COLUMNS: tuple[str, ...] = (
     "est_x_ned_m", "est_vx_ned_mps", "est_ax_ned_mps2",
     "est_y_ned_m", "est_vy_ned_mps", "est_ay_ned_mps2",
     "est_z_ned_m", "est_vz_ned_mps", "est_az_ned_mps2",
-    "meas_x_ned_m", "meas_y_ned_m", "meas_z_ned_m", "r_s_m", "n_visible",
+    "meas_x_ned_m", "meas_y_ned_m", "meas_z_ned_m", "meas_r_m", "r_s_m", "n_visible",
     "mode", "separation_m",
 )  # fmt: skip
 

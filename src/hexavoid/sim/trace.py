@@ -11,11 +11,16 @@ from hexavoid.jit import njit
 from hexavoid.sim.result import TRACE_COLUMNS
 from hexavoid.world.obstacles import Obstacle
 
-__all__ = ["assemble_trace", "FRAME_COLUMNS"]
+__all__ = ["assemble_trace", "FRAME_COLUMNS", "FRAME_CMD", "FRAME_EST", "FRAME_MEAS",
+           "FRAME_MEAS_R", "FRAME_R_S", "FRAME_N_VISIBLE", "FRAME_MODE"]  # fmt: skip
 
-# What the loop records once per LiDAR frame, repeated over the frame's 100 Hz steps:
-# cmd_x/y/z, cmd_psi (0:4), estimate (4:13), measured centre (13:16), r_s, n_visible, mode.
-FRAME_COLUMNS = 19
+# What the loop records once per LiDAR frame, repeated over the frame's 100 Hz steps, by the
+# first column of each: cmd_x/y/z, cmd_psi (0:4), estimate (4:13), measured centre (13:16),
+# measured radius, r_s, n_visible, mode.
+FRAME_CMD, FRAME_EST, FRAME_MEAS, FRAME_MEAS_R, FRAME_R_S, FRAME_N_VISIBLE, FRAME_MODE = (
+    0, 4, 13, 16, 17, 18, 19
+)  # fmt: skip
+FRAME_COLUMNS = 20
 _N_COLUMNS = len(TRACE_COLUMNS)  # the rows of _trace_rows are these columns, in this order
 # the first row of each block of columns
 _STATE, _V_NED, _SPEED, _CMD, _WRENCH, _OBS_R, _OBS_V, _OBS_A, _FRAME, _SEP = (
@@ -46,10 +51,10 @@ def _trace_rows(
         out[_V_NED, k], out[_V_NED + 1, k], out[_V_NED + 2, k] = vn, ve, vd
         out[_SPEED, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
         for i in range(4):
-            out[_CMD + i, k] = frames[f, i]
+            out[_CMD + i, k] = frames[f, FRAME_CMD + i]
             out[_WRENCH + i, k] = wrenches[k, i]
-        for i in range(FRAME_COLUMNS - 4):  # estimate, measurement, r_s, n_visible, mode
-            out[_FRAME + i, k] = frames[f, 4 + i]
+        for i in range(FRAME_COLUMNS - FRAME_EST):  # estimate ... mode
+            out[_FRAME + i, k] = frames[f, FRAME_EST + i]
         if not present:
             out[_OBS_R : _OBS_A + 3, k] = np.nan
             out[_SEP, k] = np.nan

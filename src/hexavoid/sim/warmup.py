@@ -28,8 +28,8 @@ from hexavoid.guidance.options import Algorithm, GuidanceParams
 from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.inputs import build_obstacles, loop_inputs
-from hexavoid.sim.loop import frame_step, run_frames, sense, simulate
+from hexavoid.sim.inputs import build_world, loop_inputs
+from hexavoid.sim.loop import frame_step, perceive, run_frames, sense, simulate
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
 from hexavoid.sim.trace import assemble_trace
 from hexavoid.vehicle.dynamics import velocity_ned
@@ -84,21 +84,23 @@ def compile_part(part: str) -> None:
     """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
     called with the argument types the loop calls them with: ``"perception"`` (sensing,
     bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps and
-    their trace) or ``"frame"`` (:func:`hexavoid.sim.loop.frame_step`, which calls the first
-    two). A call that drifted from the loop's would only make the loop compile that kernel
-    again itself: a slower cold start, the same results."""
+    their trace) or ``"frame"`` (:func:`~hexavoid.sim.loop.perceive` and
+    :func:`~hexavoid.sim.loop.frame_step`, which call the first two). A call that drifted
+    from the loop's would only make the loop compile that kernel again itself: a slower cold
+    start, the same results."""
     if part not in COMPILE_PARTS:
         raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
     sc = warm_up_scenario(Algorithm.PROPOSED)
-    obstacles = build_obstacles(sc)
-    a = loop_inputs(sc, obstacles)
+    world = build_world(sc)
+    a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
     if part in ("perception", "frame"):
         pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0])
         if part == "perception":
             bounding_sphere(pts, a.enclose, a.work[1])
         else:
-            frame_step(pts, x, velocity_ned(x), 0.0, a.enclose, a.track, a.guidance, a.work[1])
+            seen, centre, radius = perceive(pts, a.enclose, a.work[1])
+            frame_step(seen, centre, radius, x, velocity_ned(x), 0.0, a.track, a.guidance)
     elif part == "decision":
         xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = a.track
         track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
@@ -108,7 +110,7 @@ def compile_part(part: str) -> None:
     else:
         veh, ctl, B, B_pinv = a.vehicle
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
-        assemble_trace(obstacles, a.states[0 : a.spf], a.wrenches[0 : a.spf], a.frames, a.spf,
+        assemble_trace(world.obstacles, a.states[0 : a.spf], a.wrenches[0 : a.spf], a.frames, a.spf,
                        a.dt)  # fmt: skip
 
 

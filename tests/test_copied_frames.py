@@ -1,4 +1,5 @@
-"""The nominal flight: runs that follow it copy its frames, and come out bit for bit the same."""
+"""Frames copied from another flight, the nominal one or another run's sighting: the runs that
+copy them come out bit for bit the same."""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ import pytest
 from hexavoid.campaign.montecarlo import draw_encounter, encounter_scenario, scenario_rng
 from hexavoid.campaign.spec import load_campaign_spec
 from hexavoid.guidance.options import Algorithm
-from hexavoid.sim.inputs import Nominal
-from hexavoid.sim.loop import nominal_flight, simulate
+from hexavoid.sim.inputs import Nominal, Sighting
+from hexavoid.sim.loop import nominal_flight, simulate, simulate_sighted
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import load_scenario
+from hexavoid.sim.trace import FRAME_N_VISIBLE
 
 
 def _same_run(a: SimResult, b: SimResult) -> None:
@@ -69,3 +71,40 @@ def test_a_nominal_flight_of_another_vehicle_is_refused(sim3_nominal) -> None:
         "sim1", ["controller.omega_h_radps=1.5"]).controller})  # fmt: skip
     with pytest.raises(ValueError, match="another vehicle or controller"):
         simulate(sc, sim3_nominal)
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_campaign_runs_are_the_same_with_another_runs_sighting(index, sim3_nominal) -> None:
+    runs = _encounters(index + 1)[-3:]  # proposed, baseline, none on one encounter
+    for source in runs:
+        _, sighting = simulate_sighted(source)
+        for sc in runs:
+            _same_run(simulate(sc), simulate_sighted(sc, sim3_nominal, sighting)[0])
+
+
+def _marked_sighting(sighting: Sighting) -> Sighting:
+    """``sighting`` with the point count of every frame that saw points set to one no frame
+    of the encounter has (it feeds nothing back: only whether any point was seen does)."""
+    states, frames, n_frames = sighting.flight
+    frames = frames.copy()
+    frames[frames[:, FRAME_N_VISIBLE] > 0, FRAME_N_VISIBLE] = 123456.0
+    return sighting._replace(flight=(states, frames, n_frames))
+
+
+def test_what_the_lidar_saw_is_copied_until_the_run_avoids() -> None:
+    proposed, _, none = _encounters(1)
+    _, sighting = simulate_sighted(none)
+    marked = _marked_sighting(sighting)
+    run = simulate_sighted(proposed, None, marked)[0].trace
+    seen, copied = run["n_visible"] > 0, run["n_visible"] == 123456.0
+    first_avoid = int(np.argmax(run["mode"] == 1))
+    assert 0 < first_avoid and seen[:first_avoid].any()
+    assert np.array_equal(copied[:first_avoid], seen[:first_avoid])
+    assert seen[first_avoid:].any() and not copied[first_avoid + 10 :].any()
+
+
+def test_a_sighting_of_another_encounter_is_refused() -> None:
+    first, second = _encounters(2)[0], _encounters(2)[3]
+    _, sighting = simulate_sighted(first)
+    with pytest.raises(ValueError, match="other obstacles, or by another LiDAR"):
+        simulate_sighted(second, None, sighting)
