@@ -8,6 +8,8 @@ shapes, and clouds far from the origin or tiny (where rounding margins matter).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -87,6 +89,9 @@ CLOUDS = {
     "far_from_origin": lambda: _rng().normal(size=(2000, 3)) + 1e8,
     "sphere_far_from_origin": lambda: _sphere(2000) + [1e6, -2e6, 5e5],
     "tiny": lambda: _rng().normal(size=(1500, 3)) * 1e-150,
+    # the rim of a campaign's LiDAR view (165 points): its windows span more cells than the
+    # 4 it occupies, which once searched the window's first cells instead of the occupied ones
+    "sparse_rim": lambda: np.load(Path(__file__).parent / "data" / "farthest_pair_sparse_rim.npy"),
 }
 
 

@@ -344,7 +344,7 @@ def farthest_pair_in(P: np.ndarray, work: tuple) -> tuple[int, int, float]:
                                     cand[n_cand] = (spans[s, 0] * N + iu) * N + iv
                                     n_cand += 1
         if n_cand > occ.shape[0]:  # fewer occupied cells than the window has
-            n_cand = 0
+            block, n_cand = False, 0
             for cc in occ:
                 if cc >= neg_from or not neg:
                     cand[n_cand] = cc
