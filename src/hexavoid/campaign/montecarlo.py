@@ -10,8 +10,8 @@ stream and counted; in ``"drawn"`` mode the scenario's single draw is kept or ex
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,12 +51,18 @@ def scenario_rng(seed: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
 
 
-def _in_fov(target_ned: np.ndarray, view_ned: Vec, yaw_rad: float, lid: np.ndarray) -> bool:
-    """Whether ``target_ned`` lies in the LiDAR pyramid of a level UAV at ``view_ned``."""
+def _fov_state(yaw_rad: float) -> np.ndarray:
+    """A level UAV at the origin with heading ``yaw_rad``: the FoV test of :func:`_in_fov`."""
     x = np.zeros(N_STATE)
-    x[0:3] = view_ned
     x[8] = yaw_rad
-    return bool(visible_points(target_ned.reshape(1, 3), x, lid).shape[0] == 1)
+    return x
+
+
+def _in_fov(target_ned: Vec, view_ned: Vec, x_fov: np.ndarray, lid: np.ndarray) -> bool:
+    """Whether ``target_ned`` lies in the LiDAR pyramid of the UAV ``x_fov`` moved to
+    ``view_ned`` (the offset is the one the pyramid test takes from them itself)."""
+    offset = np.array([[t - v for t, v in zip(target_ned, view_ned, strict=True)]])
+    return bool(visible_points(offset, x_fov, lid).shape[0] == 1)
 
 
 def _bounds(d: DrawSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -67,11 +73,25 @@ def _bounds(d: DrawSpec) -> tuple[np.ndarray, np.ndarray]:
     return low, np.array([u.high for u in ranges]) - low
 
 
+class _Draw(NamedTuple):
+    """One draw of eqs 26-29, before the exclusions."""
+
+    l_p: float
+    v_o: float
+    a_o: float
+    theta: float
+    varphi: float
+    radius: float
+    t_go: float
+    u: Vec  # the unit vector from the impact point to the obstacle's start
+    r_p: Vec  # the impact point
+    r0: Vec  # the obstacle's start
+
+
 def _draw_once(
     rng: np.random.Generator, d: DrawSpec, bounds: tuple[np.ndarray, np.ndarray], start: Vec,
     heading: Vec,
-) -> tuple[Encounter, Vec]:  # fmt: skip
-    """One draw of eqs 26-29 (rejected_draws 0, not excluded) and its impact point."""
+) -> _Draw:  # fmt: skip
     # six draws of rng.uniform(low, high) in order, which is low + (high - low) rng.random():
     # the same numbers (tests/test_campaign_generator.py), in a fifth of the time
     low, width = bounds
@@ -79,32 +99,36 @@ def _draw_once(
     theta, varphi = math.radians(theta_deg), math.radians(varphi_deg)
     t_go = l_p / d.avg_speed_mps  # eq 26
     L_p = 0.5 * a_o * t_go**2 + v_o * t_go  # eq 27
-    u = (math.sin(theta) * math.cos(varphi), math.sin(theta) * math.sin(varphi),
-         math.cos(theta))  # fmt: skip
-    r_p = _vec(s + l_p * h for s, h in zip(start, heading, strict=True))
-    enc = Encounter(
-        l_p_m=l_p, t_go_s=t_go, v_o_mps=v_o, a_o_mps2=a_o, theta_p_rad=theta,
-        varphi_p_rad=varphi, radius_m=radius,
-        r0_ned=_vec(p + L_p * c for p, c in zip(r_p, u, strict=True)),  # eq 28
-        v0_ned=_vec(-v_o * c for c in u), a_ned=_vec(-a_o * c for c in u),  # eq 29
-        rejected_draws=0, excluded=False,
+    sin_theta = math.sin(theta)
+    ux, uy, uz = sin_theta * math.cos(varphi), sin_theta * math.sin(varphi), math.cos(theta)
+    px, py, pz = (
+        start[0] + l_p * heading[0],
+        start[1] + l_p * heading[1],
+        start[2] + l_p * heading[2],
+    )
+    r0 = (px + L_p * ux, py + L_p * uy, pz + L_p * uz)  # eq 28
+    return _Draw(l_p, v_o, a_o, theta, varphi, radius, t_go, (ux, uy, uz), (px, py, pz), r0)
+
+
+def _encounter(draw: _Draw, rejected: int, excluded: bool) -> Encounter:
+    v_o, a_o, u = draw.v_o, draw.a_o, draw.u
+    return Encounter(
+        l_p_m=draw.l_p, t_go_s=draw.t_go, v_o_mps=v_o, a_o_mps2=a_o, theta_p_rad=draw.theta,
+        varphi_p_rad=draw.varphi, radius_m=draw.radius, r0_ned=draw.r0,
+        v0_ned=(-v_o * u[0], -v_o * u[1], -v_o * u[2]),  # eq 29
+        a_ned=(-a_o * u[0], -a_o * u[1], -a_o * u[2]),
+        rejected_draws=rejected, excluded=excluded,
     )  # fmt: skip
-    return enc, r_p
 
 
-def _vec(items: Iterable[float]) -> Vec:
-    x, y, z = items
-    return (x, y, z)
-
-
-def _excluded(enc: Encounter, r_p: Vec, spec: CampaignSpec, lid: np.ndarray) -> bool:
-    d, uav = spec.draw, spec.base.uav
-    if enc.t_go_s <= d.min_time_to_go_s:
+def _excluded(draw: _Draw, spec: CampaignSpec, x_fov: np.ndarray, lid: np.ndarray) -> bool:
+    d = spec.draw
+    if draw.t_go <= d.min_time_to_go_s:
         return True
     if d.fov_exclusion == "none":
         return False
-    view = r_p if d.fov_exclusion == "approach" else uav.position_ned_m
-    return not _in_fov(np.array(enc.r0_ned), view, math.radians(uav.yaw_deg), lid)
+    view = draw.r_p if d.fov_exclusion == "approach" else spec.base.uav.position_ned_m
+    return not _in_fov(draw.r0, view, x_fov, lid)
 
 
 def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
@@ -115,17 +139,18 @@ def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
     uav = spec.base.uav
     start = uav.position_ned_m
     toward_goal = np.subtract(uav.goal_ned_m, start)
-    heading = _vec((toward_goal / np.linalg.norm(toward_goal)).tolist())
+    hx, hy, hz = (toward_goal / np.linalg.norm(toward_goal)).tolist()
     bounds = _bounds(spec.draw)
     # the FoV pyramid of the scenario's LiDAR, unbounded in range: a direction test
     lid = pack_lidar(spec.base.lidar.model_copy(update={"range_m": math.inf}))
+    x_fov = _fov_state(math.radians(uav.yaw_deg))
     tries = 1 if spec.draw.count == "drawn" else MAX_DRAWS
     for rejected in range(tries):
-        enc, r_p = _draw_once(rng, spec.draw, bounds, start, heading)
-        if not _excluded(enc, r_p, spec, lid):
-            return replace(enc, rejected_draws=rejected)
+        draw = _draw_once(rng, spec.draw, bounds, start, (hx, hy, hz))
+        if not _excluded(draw, spec, x_fov, lid):
+            return _encounter(draw, rejected, excluded=False)
     if spec.draw.count == "drawn":
-        return replace(enc, rejected_draws=1, excluded=True)
+        return _encounter(draw, 1, excluded=True)
     raise ValueError(f"no draw survived the exclusions in {MAX_DRAWS} tries")
 
 
