@@ -9,7 +9,7 @@ altitude up, and a map when seen from above. Axis labels name the NED quantity e
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +82,7 @@ def save_figure(fig: Figure, path: Path) -> Path:
     return path
 
 
-def has_obstacle(trace: dict[str, np.ndarray]) -> bool:
+def has_obstacle(trace: Mapping[str, np.ndarray]) -> bool:
     return bool(np.isfinite(trace["obs_x_ned_m"]).any())
 
 
@@ -91,7 +91,7 @@ def ned_to_map(r_ned: np.ndarray | Sequence[float]) -> np.ndarray:
     return np.asarray(r_ned, dtype=float)[..., [1, 0, 2]] * np.array([1.0, 1.0, -1.0])
 
 
-def map_of(trace: dict[str, np.ndarray], prefix: str = "") -> np.ndarray:
+def map_of(trace: Mapping[str, np.ndarray], prefix: str = "") -> np.ndarray:
     """(n, 3) East, North, Up [m] of the UAV (``prefix=""``) or obstacle (``"obs_"``)."""
     return ned_to_map(np.column_stack([trace[f"{prefix}{a}_ned_m"] for a in "xyz"]))
 

@@ -35,7 +35,7 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
 
 
 def write_trace(path: Path, result: SimResult) -> None:
-    pq.write_table(pa.table(result.trace), path)
+    pq.write_table(pa.table(dict(result.trace)), path)
 
 
 def write_run(result: SimResult, out: Path) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -53,13 +54,14 @@ def intervals_of(t_s: np.ndarray, flag: np.ndarray, step_s: float) -> list[list[
 
 @dataclass
 class SimResult:
-    """A finished run. ``trace`` maps each of :data:`TRACE_COLUMNS` to a 100 Hz array."""
+    """A finished run. ``trace`` maps each of :data:`TRACE_COLUMNS` to a 100 Hz array (a
+    :class:`~hexavoid.sim.trace.Trace`, which computes a column when it is first read)."""
 
     scenario_name: str
     algorithm: str
     profile: str
     exit_status: ExitStatus
-    trace: dict[str, np.ndarray]
+    trace: Mapping[str, np.ndarray]
     safety_margin_m: float
     goal_tolerance_m: float
     goal_speed_mps: float

@@ -1,8 +1,10 @@
-"""The 100 Hz trace of a run, assembled from what the loop recorded."""
+"""The 100 Hz trace of a run, made from what the loop recorded: each column the first time it
+is read, so that a campaign, which reads a few of the fifty, does not write them all."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 
@@ -11,7 +13,7 @@ from hexavoid.jit import njit
 from hexavoid.sim.result import TRACE_COLUMNS
 from hexavoid.world.obstacles import Obstacle
 
-__all__ = ["assemble_trace", "FRAME_COLUMNS", "FRAME_CMD", "FRAME_EST", "FRAME_MEAS",
+__all__ = ["Trace", "assemble_trace", "FRAME_COLUMNS", "FRAME_CMD", "FRAME_EST", "FRAME_MEAS",
            "FRAME_MEAS_R", "FRAME_R_S", "FRAME_N_VISIBLE", "FRAME_MODE"]  # fmt: skip
 
 # What the loop records once per LiDAR frame, repeated over the frame's 100 Hz steps, by the
@@ -21,65 +23,104 @@ FRAME_CMD, FRAME_EST, FRAME_MEAS, FRAME_MEAS_R, FRAME_R_S, FRAME_N_VISIBLE, FRAM
     0, 4, 13, 16, 17, 18, 19
 )  # fmt: skip
 FRAME_COLUMNS = 20
-_N_COLUMNS = len(TRACE_COLUMNS)  # the rows of _trace_rows are these columns, in this order
-# the first row of each block of columns
-_STATE, _V_NED, _SPEED, _CMD, _WRENCH, _OBS_R, _OBS_V, _OBS_A, _FRAME, _SEP = (
-    TRACE_COLUMNS.index(c) for c in (
-        "x_ned_m", "vn_ned_mps", "speed_mps", "cmd_x_ned_m", "thrust_N", "obs_x_ned_m",
-        "obs_vx_ned_mps", "obs_ax_ned_mps2", "est_x_ned_m", "separation_m",
-    )
-)  # fmt: skip
+
+
+def _span(first: str, last: str) -> tuple[str, ...]:
+    return TRACE_COLUMNS[TRACE_COLUMNS.index(first) : TRACE_COLUMNS.index(last) + 1]
+
+
+# where each column comes from: a column of the states, of the wrenches or of the frames, the
+# velocity kernel, or the obstacle's motion
+_STATE = {name: i for i, name in enumerate(_span("x_ned_m", "r_body_radps"))}
+_WRENCH = {name: i for i, name in enumerate(_span("thrust_N", "yaw_moment_Nm"))}
+_FRAME = {name: FRAME_CMD + i for i, name in enumerate(_span("cmd_x_ned_m", "cmd_psi_rad"))}
+_FRAME.update({name: FRAME_EST + i for i, name in enumerate(_span("est_x_ned_m", "mode"))})
+_VELOCITY = _span("vn_ned_mps", "speed_mps")
+_OBSTACLE = {  # the obstacle's position, velocity and acceleration by axis
+    name: (law, i) for i, a in enumerate("xyz") for law, name in (
+        ("r", f"obs_{a}_ned_m"), ("v", f"obs_v{a}_ned_mps"), ("a", f"obs_a{a}_ned_mps2"))
+}  # fmt: skip
 
 
 @njit
-def _trace_rows(
-    states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray, spf: int, dt_s: float,
-    obstacle: tuple,
-) -> np.ndarray:  # fmt: skip
-    """The trace as the rows of one array (len(TRACE_COLUMNS), n), in one pass over the steps.
-    ``obstacle`` = (r (n, 3), v (n, 3), a (3,), radius, present); with none, its columns are
-    NaN."""
-    r_obs, v_obs, a, radius, present = obstacle
+def _velocity_rows(states: np.ndarray) -> np.ndarray:
+    """vn, ve, vd [m/s, NED] (eq 1) and the speed of each state (rows of a (4, n) array)."""
     n = states.shape[0]
-    out = np.empty((_N_COLUMNS, n))
+    out = np.empty((4, n))
     for k in range(n):
-        x, f = states[k], k // spf
-        out[0, k] = k * dt_s
-        for i in range(12):
-            out[_STATE + i, k] = x[i]
-        vn, ve, vd = ned_from_body(dcm(x[6], x[7], x[8]), x[3], x[4], x[5])  # eq 1
-        out[_V_NED, k], out[_V_NED + 1, k], out[_V_NED + 2, k] = vn, ve, vd
-        out[_SPEED, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
-        for i in range(4):
-            out[_CMD + i, k] = frames[f, FRAME_CMD + i]
-            out[_WRENCH + i, k] = wrenches[k, i]
-        for i in range(FRAME_COLUMNS - FRAME_EST):  # estimate ... mode
-            out[_FRAME + i, k] = frames[f, FRAME_EST + i]
-        if not present:
-            out[_OBS_R : _OBS_A + 3, k] = np.nan
-            out[_SEP, k] = np.nan
-            continue
-        for i in range(3):
-            out[_OBS_R + i, k] = r_obs[k, i]
-            out[_OBS_V + i, k] = v_obs[k, i]
-            out[_OBS_A + i, k] = a[i]
-        dx, dy, dz = x[0] - r_obs[k, 0], x[1] - r_obs[k, 1], x[2] - r_obs[k, 2]
-        gap = math.sqrt(dx * dx + dy * dy + dz * dz) - radius
-        out[_SEP, k] = 0.0 if gap <= 0.0 else gap  # separation: 0 at contact (NaN stays)
+        x = states[k]
+        vn, ve, vd = ned_from_body(dcm(x[6], x[7], x[8]), x[3], x[4], x[5])
+        out[0, k], out[1, k], out[2, k] = vn, ve, vd
+        out[3, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
     return out
+
+
+class Trace(Mapping[str, np.ndarray]):
+    """The columns :data:`TRACE_COLUMNS` of a run, one row per 100 Hz step of ``states``: a
+    read-only mapping whose columns are computed when first read, then kept. The obstacle's
+    are those of ``obstacle`` (NaN with none), and the separation is the distance from the
+    UAV to its surface, 0 at contact."""
+
+    def __init__(self, obstacle: Obstacle | None, states: np.ndarray, wrenches: np.ndarray,
+                 frames: np.ndarray, steps_per_frame: int, dt_s: float) -> None:  # fmt: skip
+        self._obstacle, self._states, self._wrenches = obstacle, states, wrenches
+        self._frames, self._spf, self._dt_s = frames, steps_per_frame, dt_s
+        self._columns: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        column = self._columns.get(name)
+        if column is None:
+            column = self._columns[name] = self._column(name)
+        return column
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(TRACE_COLUMNS)
+
+    def __len__(self) -> int:
+        return len(TRACE_COLUMNS)
+
+    def __contains__(self, name: object) -> bool:
+        return name in TRACE_COLUMNS
+
+    def _column(self, name: str) -> np.ndarray:
+        n = self._states.shape[0]
+        if name in _STATE:
+            return self._states[:, _STATE[name]].copy()
+        if name in _WRENCH:
+            return self._wrenches[:, _WRENCH[name]].copy()
+        if name in _FRAME:  # each frame's value over its steps
+            return np.repeat(self._frames[:, _FRAME[name]], self._spf)[:n]
+        if name in _VELOCITY:
+            rows = _velocity_rows(self._states)
+            self._columns.update(zip(_VELOCITY, rows, strict=True))
+            return rows[_VELOCITY.index(name)]
+        if name == "t_s":
+            return np.arange(n) * self._dt_s
+        ob = self._obstacle
+        if name in _OBSTACLE:
+            if ob is None:
+                return np.full(n, np.nan)
+            law, axis = _OBSTACLE[name]
+            if law == "a":
+                return np.full(n, ob.a_ned[axis])
+            motion = (ob.position if law == "r" else ob.velocity)(self["t_s"][:, None])
+            columns = [c for c, (of, _) in _OBSTACLE.items() if of == law]
+            self._columns.update(zip(columns, np.ascontiguousarray(motion.T), strict=True))
+            return self._columns[name]
+        if name == "separation_m":
+            if ob is None:
+                return np.full(n, np.nan)
+            dx, dy, dz = (self[a + "_ned_m"] - self[f"obs_{a}_ned_m"] for a in "xyz")
+            gap = np.sqrt(dx * dx + dy * dy + dz * dz) - ob.radius_m
+            return np.where(gap <= 0.0, 0.0, gap)  # 0 at contact; NaN stays NaN
+        raise KeyError(name)
 
 
 def assemble_trace(
     obstacles: list[Obstacle], states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray,
     steps_per_frame: int, dt_s: float,
-) -> dict[str, np.ndarray]:  # fmt: skip
-    """Columns named by :data:`TRACE_COLUMNS`, one row per 100 Hz step of ``states``; the
-    obstacle's are those of the first obstacle."""
-    if obstacles:
-        ob, t_s = obstacles[0], (np.arange(states.shape[0]) * dt_s)[:, None]
-        obstacle = (ob.position(t_s), ob.velocity(t_s), ob.a_ned, ob.radius_m, True)
-    else:
-        empty = np.empty((0, 3))
-        obstacle = (empty, empty, np.zeros(3), 0.0, False)
-    rows = _trace_rows(states, wrenches, frames, steps_per_frame, dt_s, obstacle)
-    return dict(zip(TRACE_COLUMNS, rows, strict=True))
+) -> Trace:  # fmt: skip
+    """The :class:`Trace` of ``states`` (``wrenches``, ``frames``); the obstacle's columns are
+    those of the first obstacle."""
+    return Trace(obstacles[0] if obstacles else None, states, wrenches, frames,
+                 steps_per_frame, dt_s)  # fmt: skip

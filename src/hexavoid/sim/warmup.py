@@ -110,8 +110,9 @@ def compile_part(part: str) -> None:
     else:
         veh, ctl, B, B_pinv = a.vehicle
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
-        assemble_trace(world.obstacles, a.states[0 : a.spf], a.wrenches[0 : a.spf], a.frames, a.spf,
-                       a.dt)  # fmt: skip
+        trace = assemble_trace(world.obstacles, a.states[0 : a.spf], a.wrenches[0 : a.spf],
+                               a.frames, a.spf, a.dt)  # fmt: skip
+        trace["speed_mps"]  # compiles the velocity kernel
 
 
 _HELPER = """
