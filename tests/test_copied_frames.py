@@ -60,6 +60,7 @@ def test_frames_are_copied_until_the_run_avoids(sim3_nominal) -> None:
     run = simulate(none, _marked(sim3_nominal))
     # every step but the one the stop rule ended on, which has no wrench
     assert run.exit_status == "goal_reached" and (run.trace["thrust_N"][:-1] == 1234.5).all()
+    assert np.isnan(run.trace["thrust_N"][-1])
     run = simulate(proposed, _marked(sim3_nominal)).trace
     copied = run["thrust_N"] == 1234.5
     first_avoid = int(np.argmax(run["mode"] == 1))

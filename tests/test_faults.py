@@ -11,7 +11,7 @@ import pytest
 from hexavoid.params import LidarParams
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.sim.loop import simulate
-from hexavoid.sim.result import ExitStatus
+from hexavoid.sim.result import TRACE_COLUMNS, ExitStatus
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import COLD_NOTICE, notice_if_slow, warm_up
 
@@ -24,6 +24,17 @@ def test_unstable_integration_ends_diverged_not_raised() -> None:
     assert "diverged" in result.summary["message"]
     assert result.summary["exit_status"] == "diverged"
     assert np.isfinite(result.trace["x_ned_m"][:-1]).all() or result.trace["t_s"].size > 0
+
+
+def test_the_steps_a_diverged_frame_did_not_fly_are_nan() -> None:
+    # RK4 at 0.125 s diverges in the middle of a 1 s frame (8 steps)
+    sc = load_scenario("sim2", ["controller.dt_s=0.125", "lidar.period_s=1.0", "duration_s=60"])
+    tr = simulate(sc).trace
+    columns = TRACE_COLUMNS[1:13] + TRACE_COLUMNS[21:25]  # the state and the wrench
+    rows = np.column_stack([tr[c] for c in columns])
+    flown = int(np.isfinite(rows).all(axis=1).sum())
+    assert 0 < flown < rows.shape[0] and tr["t_s"].size % 8 == 0
+    assert np.isfinite(rows[:flown]).all() and np.isnan(rows[flown:]).all()
 
 
 def test_obstacle_behind_is_never_seen_and_the_goal_is_reached() -> None:

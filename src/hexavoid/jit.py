@@ -20,7 +20,7 @@ from typing import TypeVar
 import numba
 import numpy as np
 
-__all__ = ["njit", "jit_enabled", "copy_into", "load_numba_target"]
+__all__ = ["njit", "jit_enabled", "copy_into", "fill_nan", "load_numba_target"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -43,6 +43,14 @@ def copy_into(dst: np.ndarray, src: np.ndarray) -> None:
     """
     for i in range(src.shape[0]):
         dst[i] = src[i]
+
+
+@njit
+def fill_nan(rows: np.ndarray) -> None:
+    """Every element of the 2-D ``rows`` set to NaN, one at a time (see :func:`copy_into`)."""
+    for i in range(rows.shape[0]):
+        for j in range(rows.shape[1]):
+            rows[i, j] = np.nan
 
 
 def load_numba_target() -> None:

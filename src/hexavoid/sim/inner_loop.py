@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexavoid.jit import copy_into, njit
+from hexavoid.jit import copy_into, fill_nan, njit
 from hexavoid.vehicle.control import control
 from hexavoid.vehicle.dynamics import rk4_into
 from hexavoid.vehicle.mixer import mix_into
@@ -30,7 +30,8 @@ def fly(
     """Advance ``states.shape[0]`` steps of ``dt`` [s] holding the guidance command.
 
     Row k of ``states`` gets the state at the start of step k and row k of ``wrenches`` the
-    wrench the rotors made during it. Returns the final state and False on divergence.
+    wrench the rotors made during it. Returns the final state and False on divergence, after
+    which the rows of the steps not flown are NaN.
     """
     work = np.empty((5, x.shape[0]))
     w2 = np.empty(B_pinv.shape[0])
@@ -43,5 +44,7 @@ def fly(
         x, x_next = x_next, x
         for v in x:
             if not (abs(v) < _SANE_STATE):
+                fill_nan(states[k + 1 :])
+                fill_nan(wrenches[k + 1 :])
                 return x, False
     return x, True

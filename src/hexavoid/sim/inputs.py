@@ -171,7 +171,8 @@ def loop_inputs(
     """The arguments of ``run_frames`` for ``sc`` in ``world``: the UAV at rest at its start,
     the packed parameters, ``nominal``'s flight (ValueError when another vehicle or controller
     flew it), ``sighting``'s frames (ValueError when it saw other obstacles or with another
-    LiDAR), and the output arrays, filled with NaN."""
+    LiDAR), and the output arrays: the frames filled with NaN, the states and wrenches left
+    for ``run_frames`` to write each step it records."""
     gp = sc.guidance
     dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
     n_frames = n_total // spf
@@ -193,6 +194,6 @@ def loop_inputs(
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
         _NO_SIGHTING if sighting is None else sighting.flight,
-        np.full((n_total, N_STATE), np.nan), np.full((n_total, 4), np.nan),
+        np.empty((n_total, N_STATE)), np.empty((n_total, 4)),
         np.full((n_frames, FRAME_COLUMNS), np.nan), world.work,
     )  # fmt: skip

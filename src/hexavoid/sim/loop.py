@@ -25,7 +25,7 @@ import numpy as np
 from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready, track_step
 from hexavoid.guidance.command import AVOID, guidance_step
 from hexavoid.guidance.options import Algorithm
-from hexavoid.jit import copy_into, njit
+from hexavoid.jit import copy_into, fill_nan, njit
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
@@ -198,6 +198,7 @@ def run_frames(
             and _clear(x, v_ned, f, centres, velocities)
         ):  # fmt: skip
             copy_into(states[k0], x)
+            fill_nan(wrenches[k0 : k0 + 1])  # the step the stop rule ended on flies no wrench
             return RUN_GOAL_REACHED, k0 + 1
         if _follows(nominal, f, k0, x, r_cmd, psi_cmd):
             for k in range(k0, k0 + spf):
