@@ -7,11 +7,15 @@ With the velocity ~0 (hover) it cannot decide and keeps flying to the goal, as t
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from hexavoid.guidance.cone import circle_points, closest_to_velocity, inside_cone, tangent_circle
+from hexavoid.guidance.cone import (
+    circle_points,
+    closest_to_velocity,
+    inside_cone,
+    norm3,
+    tangent_circle,
+)
 from hexavoid.guidance.options import G_HORIZONTAL, G_INSIDE_GOAL, G_NCAND, G_ZERO_V
 from hexavoid.guidance.proposed import AVOID, GOAL
 from hexavoid.jit import njit
@@ -25,7 +29,7 @@ def baseline_decision(
 ) -> tuple[int, np.ndarray]:
     """Mode (GOAL or AVOID) and aiming point [m, NED] from the sphere measured this frame."""
     aim = np.zeros(3)
-    if math.sqrt(np.sum(v_uav**2)) < opts[G_ZERO_V] or not inside_cone(r_uav, v_uav, centre, r_s):
+    if norm3(v_uav) < opts[G_ZERO_V] or not inside_cone(r_uav, v_uav, centre, r_s):
         return GOAL, aim
     c, rho, axis, inside = tangent_circle(r_uav, centre, r_s, v_uav)
     if inside and opts[G_INSIDE_GOAL] > 0.5:

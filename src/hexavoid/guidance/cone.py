@@ -14,11 +14,13 @@ import numpy as np
 
 from hexavoid.jit import njit
 
-__all__ = ["tangent_circle", "circle_points", "inside_cone", "closest_to_velocity"]
+__all__ = ["tangent_circle", "circle_points", "inside_cone", "closest_to_velocity", "norm3",
+           "minus3", "scaled3"]  # fmt: skip
 
 
 @njit
-def _norm(v: np.ndarray) -> float:
+def norm3(v: np.ndarray) -> float:
+    """Euclidean norm of a 3-vector."""
     return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
@@ -32,18 +34,33 @@ def tangent_circle(
     along the axis, with radius ``radius sqrt(D^2 - radius^2) / D``. ``fallback_axis`` is used
     only when apex and centre coincide.
     """
-    d = centre - apex
-    D = _norm(d)
+    d = minus3(centre, apex)
+    D = norm3(d)
     if D > 1e-9:
-        axis = d / D
+        axis = scaled3(d, 1.0, D)
     else:
-        n = _norm(fallback_axis)
-        axis = fallback_axis / n if n > 1e-9 else np.array([1.0, 0.0, 0.0])
+        n = norm3(fallback_axis)
+        axis = scaled3(fallback_axis, 1.0, n) if n > 1e-9 else np.array([1.0, 0.0, 0.0])
     if D <= radius:
         return centre.copy(), radius, axis, True
     along = D - radius * radius / D
     rho = radius * math.sqrt(D * D - radius * radius) / D
-    return apex + along * axis, rho, axis, False
+    c = np.empty(3)
+    for i in range(3):
+        c[i] = apex[i] + along * axis[i]
+    return c, rho, axis, False
+
+
+@njit
+def minus3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a - b`` of two 3-vectors (scalar code: numba compiles an array expression slowly)."""
+    return np.array([a[0] - b[0], a[1] - b[1], a[2] - b[2]])
+
+
+@njit
+def scaled3(v: np.ndarray, times: float, over: float) -> np.ndarray:
+    """``v * times / over`` of a 3-vector, element by element as numpy computes it."""
+    return np.array([v[0] * times / over, v[1] * times / over, v[2] * times / over])
 
 
 @njit
@@ -60,9 +77,9 @@ def circle_points(
     offset from ``c`` is level (OPEN-POINTS 20). Index 0 is the level point to the axis' right.
     """
     e1 = np.array(_cross(axis, (0.0, 0.0, -1.0)))  # level, square to the axis
-    if _norm(e1) < 1e-9:
+    if norm3(e1) < 1e-9:
         e1 = np.array(_cross(axis, (1.0, 0.0, 0.0)))
-    e1 /= _norm(e1)
+    e1 = scaled3(e1, 1.0, norm3(e1))
     e2 = _cross(axis, e1)
     m = 2 if horizontal else n
     out = np.empty((m, 3))
@@ -77,11 +94,11 @@ def circle_points(
 @njit
 def inside_cone(apex: np.ndarray, v: np.ndarray, centre: np.ndarray, radius: float) -> bool:
     """True when the ray from ``apex`` along ``v`` meets the sphere's cone (apex inside: True)."""
-    d = centre - apex
-    D = _norm(d)
+    d = minus3(centre, apex)
+    D = norm3(d)
     if D <= radius:
         return True
-    speed = _norm(v)
+    speed = norm3(v)
     if speed == 0.0:
         return False
     cos_angle = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / (speed * D)
@@ -95,11 +112,11 @@ def closest_to_velocity(
     """Index of the kept candidate whose direction from the apex is nearest to ``v``
     (Section 3: "the point closest to the velocity vector"); -1 when none is kept."""
     best, best_cos = -1, -2.0
-    speed = _norm(v)
+    speed = norm3(v)
     for k in range(cands.shape[0]):
         if keep[k]:
-            d = cands[k] - apex
-            c = (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / max(_norm(d) * speed, 1e-300)
+            d = minus3(cands[k], apex)
+            c = (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / max(norm3(d) * speed, 1e-300)
             if c > best_cos:
                 best, best_cos = k, c
     return best

@@ -10,7 +10,13 @@ import math
 
 import numpy as np
 
-from hexavoid.guidance.cone import circle_points, closest_to_velocity, tangent_circle
+from hexavoid.guidance.cone import (
+    circle_points,
+    closest_to_velocity,
+    norm3,
+    scaled3,
+    tangent_circle,
+)
 from hexavoid.guidance.options import (
     G_DET_DT,
     G_DET_H,
@@ -61,6 +67,14 @@ def time_to_threat(
 
 
 @njit
+def _any(flags: np.ndarray) -> bool:
+    for f in flags:
+        if f:
+            return True
+    return False
+
+
+@njit
 def _first_best(keep: np.ndarray, score: np.ndarray) -> int:
     """Index of the kept entry of highest ``score``, the first of equals; 0 when none is kept."""
     best, top = 0, -np.inf
@@ -82,22 +96,28 @@ def proposed_decision(
     # the cone from the UAV now (t_0) to the predicted sphere at t_a (Figure 4c)
     c_a = np.array(predict_obstacle(xhat, t_a))
     v_obs = np.array([xhat[1], xhat[4], xhat[7]])
-    c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, -v_obs)
+    c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, scaled3(v_obs, -1.0, 1.0))
     if inside and opts[G_INSIDE_GOAL] > 0.5:
         return GOAL, aim, t_a
-    speed_obs = math.sqrt(np.sum(v_obs**2))
+    speed_obs = norm3(v_obs)
     if inside and opts[G_INSIDE_ESCAPE] > 0.5 and speed_obs > 1e-9:
         # OPEN-POINTS 14, ours: circle of radius r_s about the predicted track's point nearest
         # the UAV, square to the track: sideways out of the obstacle's path
-        axis = v_obs / speed_obs
-        c = c_a + np.sum((r_uav - c_a) * axis) * axis
+        along = 0.0
+        for i in range(3):
+            axis[i] = v_obs[i] / speed_obs
+            along += (r_uav[i] - c_a[i]) * axis[i]
+        for i in range(3):
+            c[i] = c_a[i] + along * axis[i]
         rho = r_s
     cands = circle_points(c, rho, axis, int(opts[G_NCAND]), opts[G_HORIZONTAL] > 0.5)
     # pruning: drop candidates inside any predicted sphere over (t_a, t_a + Delta t_p]
     n_p = int(round(opts[G_PRUNE_H] / opts[G_PRUNE_DT]))
     m = cands.shape[0]
     keep = np.ones(m, dtype=np.bool_)
-    clearance = np.full(m, np.inf)  # min distance to the predicted track, for OPEN-POINTS 15
+    clearance = np.empty(m)  # min distance to the predicted track, for OPEN-POINTS 15
+    for k in range(m):
+        clearance[k] = np.inf
     for j in range(n_p + 1):
         o = predict_obstacle(xhat, t_a + j * opts[G_PRUNE_DT])
         for k in range(m):
@@ -107,11 +127,12 @@ def proposed_decision(
             clearance[k] = min(clearance[k], d)
             if j > 0 and d < r_s:
                 keep[k] = False
-    if not keep.any():
+    if not _any(keep):
         if opts[G_PRUNED_GOAL] > 0.5:  # OPEN-POINTS 16
             return GOAL, aim, t_a
-        keep[:] = True
-    speed = math.sqrt(np.sum(v_uav**2))
+        for k in range(m):
+            keep[k] = True
+    speed = norm3(v_uav)
     if speed >= opts[G_ZERO_V]:
         best = closest_to_velocity(cands, keep, r_uav, v_uav)
     elif opts[G_ZV_FIRST] > 0.5:  # OPEN-POINTS 15: the first kept candidate

@@ -35,10 +35,12 @@ def bounding_sphere(P: np.ndarray, mode: int, work: tuple) -> tuple[np.ndarray, 
     every point (OPEN-POINTS 19).
     """
     i, j, d2 = farthest_pair_in(P, work)
-    centre = 0.5 * (P[i] + P[j])
+    centre = np.empty(3)
+    for a in range(3):  # scalar code: numba compiles an array expression slowly
+        centre[a] = 0.5 * (P[i, a] + P[j, a])
     radius = 0.5 * math.sqrt(d2)
     if mode == ENCLOSE_ALL:
         for k in range(P.shape[0]):
-            dx = P[k] - centre
-            radius = max(radius, math.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2))
+            dx, dy, dz = P[k, 0] - centre[0], P[k, 1] - centre[1], P[k, 2] - centre[2]
+            radius = max(radius, math.sqrt(dx**2 + dy**2 + dz**2))
     return centre, radius

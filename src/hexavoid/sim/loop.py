@@ -193,8 +193,9 @@ def run_frames(
         row[FRAME_N_VISIBLE], row[FRAME_MODE] = n_seen, mode
         if (
             stop_at_goal and mode != AVOID and f > 0
-            and math.sqrt(np.sum((x[0:3] - goal) ** 2)) <= tol_m
-            and math.sqrt(np.sum(v_ned**2)) < speed_mps
+            and math.sqrt((x[0] - goal[0]) ** 2 + (x[1] - goal[1]) ** 2 + (x[2] - goal[2]) ** 2)
+            <= tol_m
+            and math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2) < speed_mps
             and _clear(x, v_ned, f, centres, velocities)
         ):  # fmt: skip
             copy_into(states[k0], x)
