@@ -1,5 +1,5 @@
 """The trace: every column, computed when first read, agrees with the run's states (eq 1) and
-the obstacle's motion."""
+the obstacle's motion; the summary reads its events off the trace."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hexavoid.sim.loop import simulate
-from hexavoid.sim.result import TRACE_COLUMNS
+from hexavoid.sim.result import TRACE_COLUMNS, ExitStatus, SimResult
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.vehicle.dynamics import velocity_ned
 from hexavoid.world.obstacles import Obstacle
@@ -57,3 +57,39 @@ def test_a_run_without_an_obstacle_has_none_in_its_trace() -> None:
     tr = simulate(sc.model_copy(update={"obstacles": []})).trace
     for name in [n for n in TRACE_COLUMNS if n.startswith("obs_")] + ["separation_m"]:
         assert np.isnan(tr[name]).all(), name
+
+
+def _result(**columns: np.ndarray) -> SimResult:
+    """A run of 10 steps of 0.1 s whose trace is ``columns`` (the rest zero), goal at 0."""
+    n = 10
+    trace = {name: np.zeros(n) for name in TRACE_COLUMNS}
+    trace.update({"t_s": np.arange(n) * 0.1, "speed_mps": np.full(n, 5.0), **columns})
+    return SimResult(scenario_name="made", algorithm="proposed", profile="paper",
+                     exit_status=ExitStatus.TIME_LIMIT, trace=trace, safety_margin_m=2.0,
+                     goal_tolerance_m=0.5, goal_speed_mps=0.5, goal_ned_m=(0.0, 0.0, 0.0),
+                     frame_period_s=0.1, step_s=0.1)  # fmt: skip
+
+
+def test_the_summary_reads_its_events_off_the_trace() -> None:
+    mode = np.array(
+        [1, 1, 0, 0, 1, 0, 0, 1, 1, 1], dtype=float
+    )  # avoids from the start and to the end
+    sep = np.array([np.nan, 3.0, 2.5, 1.5, 1.5, 2.0, 0.0, 0.0, 4.0, np.nan])
+    seen = np.array([0, 0, 0, 12, 0, 5, 0, 0, 0, 0], dtype=float)
+    speed = np.array([5.0, 5.0, 0.1, 0.1, 9.0, 0.1, np.nan, 0.1, 0.2, np.inf])
+    s = _result(mode=mode, separation_m=sep, n_visible=seen, speed_mps=speed).summary
+    assert s["avoidance_intervals_s"] == [[0.0, 0.2], [0.4, 0.5], [0.7, 1.0]]
+    assert (s["min_separation_m"], s["min_separation_time_s"]) == (0.0, 0.6)  # first of equals
+    assert s["collided"] and s["margin_violated"] and s["first_detection_time_s"] == 0.3
+    assert s["max_speed_mps"] == 9.0  # the finite ones
+    assert s["goal_reached_time_s"] is None  # at rest only while avoiding, or before the last
+
+
+def test_the_goal_is_reached_at_rest_after_the_last_avoidance() -> None:
+    mode = np.array([0, 1, 1, 0, 0, 0, 0, 0, 0, 0], dtype=float)
+    speed = np.array([0.1, 0.1, 0.1, 0.9, 0.4, 0.1, 0.1, 0.1, 0.1, 0.1])
+    x = np.array([0.0, 0.0, 0.0, 0.0, 0.6, 0.3, 0.0, 0.0, 0.0, 0.0])
+    s = _result(mode=mode, speed_mps=speed, x_ned_m=x, separation_m=np.full(10, np.nan)).summary
+    assert s["goal_reached_time_s"] == 0.5  # 0.3 s: moving; 0.4 s: 0.6 m away
+    assert s["min_separation_m"] is None and not s["collided"]
+    assert s["first_detection_time_s"] is None and s["avoidance_intervals_s"] == [[0.1, 0.3]]

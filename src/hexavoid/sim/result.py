@@ -10,7 +10,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ExitStatus", "SimResult", "TRACE_COLUMNS", "intervals_of"]
+from hexavoid.jit import njit
+
+__all__ = ["ExitStatus", "SimResult", "TRACE_COLUMNS"]
 
 
 class ExitStatus(StrEnum):
@@ -40,16 +42,50 @@ TRACE_COLUMNS: tuple[str, ...] = (
 )  # fmt: skip
 
 
-def intervals_of(t_s: np.ndarray, flag: np.ndarray, step_s: float) -> list[list[float]]:
-    """Closed-open ``[start, end]`` time intervals [s] over which ``flag`` holds."""
-    out: list[list[float]] = []
-    if flag.size == 0:
-        return out
-    f = np.concatenate(([False], flag.astype(bool), [False]))
-    edges = np.flatnonzero(np.diff(f.astype(np.int8)))
-    for a, b in zip(edges[0::2], edges[1::2], strict=True):
-        out.append([round(float(t_s[a]), 6), round(float(t_s[b - 1]) + step_s, 6)])
-    return out
+@njit
+def _scan(sep: np.ndarray, n_visible: np.ndarray, mode: np.ndarray) -> tuple[int, int, np.ndarray]:
+    """One pass over a trace: the step of the least separation (the first of equals, NaN
+    skipped; -1 when every one is NaN), the first step with points seen (-1: none), and the
+    step indices where avoidance (mode 1) starts and ends, in pairs [start, end)."""
+    n = sep.shape[0]
+    i_min, i_seen = -1, -1
+    edges = np.empty(n + 1, dtype=np.int64)
+    n_edges, avoiding = 0, False
+    for k in range(n):
+        if sep[k] == sep[k] and (i_min < 0 or sep[k] < sep[i_min]):
+            i_min = k
+        if i_seen < 0 and n_visible[k] > 0:
+            i_seen = k
+        if (mode[k] == 1) != avoiding:
+            edges[n_edges], n_edges, avoiding = k, n_edges + 1, not avoiding
+    if avoiding:
+        edges[n_edges], n_edges = n, n_edges + 1
+    return i_min, i_seen, edges[:n_edges]
+
+
+@njit
+def _first_at_goal(
+    t_s: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, speed: np.ndarray,
+    goal: np.ndarray, tolerance_m: float, speed_mps: float, after_s: float,
+) -> int:  # fmt: skip
+    """The first step at or after ``after_s`` within ``tolerance_m`` of the goal and slower
+    than ``speed_mps``; -1 when there is none."""
+    for k in range(t_s.shape[0]):
+        dx, dy, dz = x[k] - goal[0], y[k] - goal[1], z[k] - goal[2]
+        near = math.sqrt(dx * dx + dy * dy + dz * dz) <= tolerance_m
+        if near and speed[k] < speed_mps and t_s[k] >= after_s - 1e-9:
+            return k
+    return -1
+
+
+@njit
+def _max_finite(a: np.ndarray) -> float:
+    """The largest finite element of ``a``; NaN when there is none."""
+    top = math.nan
+    for v in a:
+        if math.isfinite(v) and not v <= top:
+            top = v
+    return top
 
 
 @dataclass
@@ -80,20 +116,17 @@ class SimResult:
         tr = self.trace
         t = tr["t_s"]
         sep = tr["separation_m"]
-        finite = np.isfinite(sep)
-        has_obs = bool(finite.any())
-        i_min = int(np.nanargmin(sep)) if has_obs else 0
+        i_min, i_seen, edges = _scan(sep, tr["n_visible"], tr["mode"])
+        has_obs = i_min >= 0
         min_sep = float(sep[i_min]) if has_obs else math.inf
-        seen = np.flatnonzero(tr["n_visible"] > 0)
-        avoid = intervals_of(t, tr["mode"] == 1, self.step_s)
+        avoid = [[round(float(t[a]), 6), round(float(t[b - 1]) + self.step_s, 6)]
+                 for a, b in zip(edges[0::2], edges[1::2], strict=True)]  # fmt: skip
         # goal reached: first time at rest (below goal_speed_mps) within the tolerance of the
         # goal after the last avoidance interval, as the stop rule judges it
-        t_after = avoid[-1][1] if avoid else 0.0
-        dx, dy, dz = (tr[f"{a}_ned_m"] - g for a, g in zip("xyz", self.goal_ned_m, strict=True))
-        near = np.sqrt(dx * dx + dy * dy + dz * dz) <= self.goal_tolerance_m
-        at_rest = tr["speed_mps"] < self.goal_speed_mps
-        reached = np.flatnonzero(near & at_rest & (t >= t_after - 1e-9))
-        speed = tr["speed_mps"][np.isfinite(tr["speed_mps"])]
+        i_goal = _first_at_goal(t, tr["x_ned_m"], tr["y_ned_m"], tr["z_ned_m"], tr["speed_mps"],
+                                np.array(self.goal_ned_m), self.goal_tolerance_m,
+                                self.goal_speed_mps, avoid[-1][1] if avoid else 0.0)  # fmt: skip
+        max_speed = _max_finite(tr["speed_mps"])
         return {
             "scenario": self.scenario_name,
             "algorithm": self.algorithm,
@@ -105,10 +138,10 @@ class SimResult:
             "collided": bool(has_obs and min_sep <= 0.0),
             "margin_violated": bool(has_obs and min_sep < self.safety_margin_m),
             "safety_margin_m": self.safety_margin_m,
-            "first_detection_time_s": round(float(t[seen[0]]), 6) if seen.size else None,
+            "first_detection_time_s": round(float(t[i_seen]), 6) if i_seen >= 0 else None,
             "avoidance_intervals_s": avoid,
-            "goal_reached_time_s": round(float(t[reached[0]]), 6) if reached.size else None,
-            "max_speed_mps": round(float(speed.max()), 6) if speed.size else None,
+            "goal_reached_time_s": round(float(t[i_goal]), 6) if i_goal >= 0 else None,
+            "max_speed_mps": round(max_speed, 6) if math.isfinite(max_speed) else None,
             "duration_s": round(t.size * self.step_s, 6),  # simulated time
             "wall_time_s": round(self.wall_time_s, 6),
         }
