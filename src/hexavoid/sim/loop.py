@@ -30,8 +30,10 @@ from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import (
+    LoopInputs,
     Nominal,
     Sighting,
+    World,
     build_world,
     loop_inputs,
     nominal_of,
@@ -51,8 +53,8 @@ from hexavoid.sim.trace import (
 )
 from hexavoid.vehicle.dynamics import velocity_ned
 
-__all__ = ["simulate", "simulate_sighted", "run_frames", "sense", "perceive", "frame_step",
-           "nominal_flight"]  # fmt: skip
+__all__ = ["simulate", "simulate_sighted", "result_of", "run_frames", "sense", "perceive",
+           "frame_step", "nominal_flight"]  # fmt: skip
 
 RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED = 0, 1, 2
 
@@ -228,6 +230,25 @@ def nominal_flight(sc: Scenario) -> Nominal:
     return nominal_of(inputs, n_frames)
 
 
+def result_of(
+    sc: Scenario, world: World, inputs: LoopInputs, k_end: int, exit_status: ExitStatus,
+    message: str = "", wall_time_s: float = 0.0,
+) -> SimResult:  # fmt: skip
+    """The result of the first ``k_end`` steps that :func:`run_frames` recorded into
+    ``inputs`` for ``sc`` in ``world``."""
+    gp = sc.guidance
+    trace = assemble_trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
+                           inputs.frames, inputs.spf, inputs.dt)  # fmt: skip
+    return SimResult(
+        scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
+        exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,
+        goal_tolerance_m=gp.goal_tolerance_m, goal_speed_mps=gp.goal_speed_mps,
+        goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s, step_s=inputs.dt,
+        obstacle_radius_m=world.obstacles[0].radius_m if world.obstacles else None,
+        wall_time_s=wall_time_s, message=message,
+    )  # fmt: skip
+
+
 def simulate(sc: Scenario, nominal: Nominal | None = None) -> SimResult:
     """Run one scenario to its stop rule, its duration, or divergence; ``nominal`` (of
     :func:`nominal_flight`) only saves time, the result is the same with it or without."""
@@ -242,7 +263,7 @@ def simulate_sighted(
     started it in is not sensed and bounded again but copied: the same numbers, since what
     the LiDAR returns depends only on the UAV's state and the obstacles at the frame."""
     wall0 = time.perf_counter()
-    gp, dt, spf = sc.guidance, sc.controller.dt_s, sc.steps_per_frame
+    dt, spf = sc.controller.dt_s, sc.steps_per_frame
     world = build_world(sc) if sighting is None else sighting.world
     inputs = loop_inputs(sc, world, nominal, sighting)
     # a UAV that starts inside an obstacle is a valid scenario: contact from t = 0
@@ -256,15 +277,6 @@ def simulate_sighted(
     if exit_status is ExitStatus.DIVERGED:
         t_div = (k_end - spf) * dt
         notes.append(f"state diverged between t={t_div:.2f} s and t={k_end * dt:.2f} s")
-    trace = assemble_trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
-                           inputs.frames, spf, dt)  # fmt: skip
-    result = SimResult(
-        scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
-        exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,
-        goal_tolerance_m=gp.goal_tolerance_m,
-        goal_speed_mps=gp.goal_speed_mps,
-        goal_ned_m=sc.uav.goal_ned_m, frame_period_s=sc.lidar.period_s, step_s=dt,
-        obstacle_radius_m=world.obstacles[0].radius_m if world.obstacles else None,
-        wall_time_s=time.perf_counter() - wall0, message="; ".join(notes),
-    )  # fmt: skip
+    result = result_of(sc, world, inputs, k_end, exit_status, "; ".join(notes),
+                       time.perf_counter() - wall0)  # fmt: skip
     return result, sighting_of(sc, world, inputs, k_end)

@@ -29,9 +29,9 @@ from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
-from hexavoid.sim.loop import frame_step, perceive, run_frames, sense, simulate
+from hexavoid.sim.loop import frame_step, perceive, result_of, run_frames, sense, simulate
+from hexavoid.sim.result import ExitStatus
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
-from hexavoid.sim.trace import assemble_trace
 from hexavoid.vehicle.dynamics import velocity_ned
 
 __all__ = [
@@ -83,8 +83,8 @@ COMPILE_PARTS = ("perception", "decision", "flight", "frame")
 def compile_part(part: str) -> None:
     """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
     called with the argument types the loop calls them with: ``"perception"`` (sensing,
-    bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps and
-    their trace) or ``"frame"`` (:func:`~hexavoid.sim.loop.perceive` and
+    bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps, their
+    trace and its summary) or ``"frame"`` (:func:`~hexavoid.sim.loop.perceive` and
     :func:`~hexavoid.sim.loop.frame_step`, which call the first two). A call that drifted
     from the loop's would only make the loop compile that kernel again itself: a slower cold
     start, the same results."""
@@ -110,9 +110,7 @@ def compile_part(part: str) -> None:
     else:
         veh, ctl, B, B_pinv = a.vehicle
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
-        trace = assemble_trace(world.obstacles, a.states[0 : a.spf], a.wrenches[0 : a.spf],
-                               a.frames, a.spf, a.dt)  # fmt: skip
-        trace["speed_mps"]  # compiles the velocity kernel
+        result_of(sc, world, a, a.spf, ExitStatus.TIME_LIMIT)  # its trace's and summary's kernels
 
 
 _HELPER = """
