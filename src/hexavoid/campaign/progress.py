@@ -9,11 +9,19 @@ from __future__ import annotations
 import sys
 import time
 from types import TracebackType
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
-from tqdm import tqdm
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 __all__ = ["Progress"]
+
+
+def _clock(seconds: float) -> str:
+    """``seconds`` as [H:]MM:SS, as tqdm shows an ETA."""
+    minutes, s = divmod(int(seconds), 60)
+    h, m = divmod(minutes, 60)
+    return f"{h:d}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"
 
 
 class Progress:
@@ -30,6 +38,8 @@ class Progress:
         self._done0 = done
         self._bar: tqdm[None] | None = None
         if enabled and self.stream.isatty():
+            from tqdm import tqdm  # only for a terminal: its import is 0.03 s of a start
+
             self._bar = tqdm(total=total, initial=done, desc=label, unit="scenario",
                              file=self.stream, dynamic_ncols=True, smoothing=0.1)  # fmt: skip
 
@@ -44,7 +54,7 @@ class Progress:
         self._last = now = time.monotonic()
         rate = (self.done - self._done0) / max(now - self._start, 1e-9)
         left = self.total - self.done
-        eta = tqdm.format_interval(left / rate) if rate > 0 else "?"
+        eta = _clock(left / rate) if rate > 0 else "?"
         pct = 100.0 * self.done / self.total if self.total else 100.0
         print(f"{self.label}: {self.done}/{self.total} scenarios ({pct:.1f} %), "
               f"{rate:.2f}/s, ETA {eta}", file=self.stream, flush=True)  # fmt: skip

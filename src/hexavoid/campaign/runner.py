@@ -20,13 +20,11 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
 
 from hexavoid.campaign.pool import local_pool
 from hexavoid.campaign.progress import Progress
 from hexavoid.campaign.spec import CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
-from hexavoid.campaign.summary import SUMMARY_COLUMNS, summarise
 from hexavoid.errors import UserError
 
 __all__ = ["run_campaign", "TARGET_BATCH_S", "default_workers"]
@@ -97,7 +95,7 @@ def _execute(
                 table = fut.result()
                 store.write_batch(table)
                 progress.update(count)
-                spent = float(pc.sum(table.column("wall_time_s")).as_py() or 0.0)
+                spent = float(np.nansum(table.column("wall_time_s").to_numpy()))
                 measured = max(spent / count, _MIN_COST_S)
                 cost_s = measured if math.isinf(cost_s) else 0.7 * cost_s + 0.3 * measured
     except BaseException:
@@ -139,6 +137,8 @@ def run_campaign(
         with _executor(workers, scheduler) as (executor, slots):
             with Progress(spec.name, n, n_resumed, enabled=progress) as bar:
                 _execute(spec, seed, missing, store, executor, slots, batch_size, bar)
+    from hexavoid.campaign.summary import SUMMARY_COLUMNS, summarise  # not on the start's path
+
     table = store.read(SUMMARY_COLUMNS, n)
     summary = summarise(table, spec, seed=seed, n=n, wall_time_s=time.perf_counter() - wall0,
                         n_resumed=n_resumed)  # fmt: skip

@@ -6,6 +6,9 @@ either is whole or is not there. The files are the record of what is done: re-op
 folder with the same spec and seed resumes from them. The manifest holds the spec, the seed
 and the fingerprint of the code that wrote the rows; a different one on an existing folder is
 refused unless ``force`` clears the folder.
+
+pyarrow's parquet, dataset and compute modules are imported where they are used (0.1 s): a
+campaign's start, which its workers wait for, does not need them.
 """
 
 from __future__ import annotations
@@ -17,19 +20,19 @@ import os
 import shutil
 from importlib.metadata import version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.dataset as ds
-import pyarrow.parquet as pq
 from pydantic import ValidationError
 
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.errors import UserError
 from hexavoid.sim.output import prepare_out_dir, write_json
 from hexavoid.validation import format_validation_error
+
+if TYPE_CHECKING:
+    import pyarrow.dataset as ds
 
 __all__ = ["SCHEMA", "CampaignStore", "OUTPUT_NAMES", "code_fingerprint"]
 
@@ -177,15 +180,22 @@ class CampaignStore:
 
     def dataset(self) -> ds.Dataset:
         """The finished rows as a pyarrow dataset (hidden temporary files are ignored)."""
+        import pyarrow.dataset as ds
+
         return ds.dataset(self.runs_dir, format="parquet", schema=SCHEMA)
 
     def done_indices(self) -> np.ndarray:
         """Sorted indices of the scenarios whose rows are stored."""
+        if not any(not p.name.startswith((".", "_")) for p in self.runs_dir.iterdir()):
+            return np.empty(0, dtype=np.int64)  # a new campaign: no dataset to open
         idx = self.dataset().to_table(columns=["index"]).column("index").to_numpy()
         return np.unique(idx)
 
     def write_batch(self, table: pa.Table) -> Path:
         """Store one finished batch atomically; its name is its first scenario index."""
+        import pyarrow.compute as pc
+        import pyarrow.parquet as pq
+
         first = int(pc.min(table.column("index")).as_py())
         final = self.runs_dir / f"part-{first:010d}.parquet"
         tmp = self.runs_dir / f".{final.name}.tmp"
@@ -203,6 +213,8 @@ class CampaignStore:
     def read(self, columns: list[str], n: int) -> pa.Table:
         """Index, algorithm and the named columns of the rows with ``index < n``, sorted by
         algorithm and index."""
+        import pyarrow.dataset as ds
+
         columns = list(dict.fromkeys(["index", "algorithm", *columns]))
         table = self.dataset().to_table(columns=columns, filter=ds.field("index") < n)
         return table.sort_by([("algorithm", "ascending"), ("index", "ascending")])
