@@ -8,7 +8,9 @@ import sys
 
 import pyarrow.dataset as ds
 import pytest
+from tqdm import tqdm
 
+from hexavoid.campaign.progress import _clock
 from hexavoid.cli import main
 from pngcheck import assert_png
 
@@ -35,6 +37,11 @@ def test_campaign_writes_summary_runs_and_figures(tmp_path):
         assert_png(out / "figures" / name, min_width_px=800, min_height_px=500)
     # not a terminal: plain progress lines, no bar
     assert "sim3: 6/6 scenarios (100.0 %)" in done.stderr and "\r" not in done.stderr
+
+
+@pytest.mark.parametrize("seconds", [0.0, 5.7, 59.9, 60.0, 3599.2, 3600.0, 86399.0, 90061.5])
+def test_plain_progress_lines_show_the_eta_as_tqdm_does(seconds: float) -> None:
+    assert _clock(seconds) == tqdm.format_interval(seconds)
 
 
 def _error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
