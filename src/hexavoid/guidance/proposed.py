@@ -96,7 +96,8 @@ def proposed_decision(
     # the cone from the UAV now (t_0) to the predicted sphere at t_a (Figure 4c)
     c_a = np.array(predict_obstacle(xhat, t_a))
     v_obs = np.array([xhat[1], xhat[4], xhat[7]])
-    c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, scaled3(v_obs, -1.0, 1.0))
+    away = scaled3(v_obs, -1.0, 1.0)  # -v_obs
+    c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, away)
     if inside and opts[G_INSIDE_GOAL] > 0.5:
         return GOAL, aim, t_a
     speed_obs = norm3(v_obs)
