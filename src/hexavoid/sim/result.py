@@ -43,12 +43,15 @@ TRACE_COLUMNS: tuple[str, ...] = (
 
 
 @njit
-def _scan(sep: np.ndarray, n_visible: np.ndarray, mode: np.ndarray) -> tuple[int, int, np.ndarray]:
+def _scan(
+    sep: np.ndarray, n_visible: np.ndarray, mode: np.ndarray, speed: np.ndarray
+) -> tuple[int, int, np.ndarray, float]:
     """One pass over a trace: the step of the least separation (the first of equals, NaN
-    skipped; -1 when every one is NaN), the first step with points seen (-1: none), and the
-    step indices where avoidance (mode 1) starts and ends, in pairs [start, end)."""
+    skipped; -1 when every one is NaN), the first step with points seen (-1: none), the step
+    indices where avoidance (mode 1) starts and ends, in pairs [start, end), and the largest
+    finite speed (NaN: none)."""
     n = sep.shape[0]
-    i_min, i_seen = -1, -1
+    i_min, i_seen, top_speed = -1, -1, math.nan
     edges = np.empty(n + 1, dtype=np.int64)
     n_edges, avoiding = 0, False
     for k in range(n):
@@ -58,9 +61,11 @@ def _scan(sep: np.ndarray, n_visible: np.ndarray, mode: np.ndarray) -> tuple[int
             i_seen = k
         if (mode[k] == 1) != avoiding:
             edges[n_edges], n_edges, avoiding = k, n_edges + 1, not avoiding
+        if math.isfinite(speed[k]) and not speed[k] <= top_speed:
+            top_speed = speed[k]
     if avoiding:
         edges[n_edges], n_edges = n, n_edges + 1
-    return i_min, i_seen, edges[:n_edges]
+    return i_min, i_seen, edges[:n_edges], top_speed
 
 
 @njit
@@ -76,16 +81,6 @@ def _first_at_goal(
         if near and speed[k] < speed_mps and t_s[k] >= after_s - 1e-9:
             return k
     return -1
-
-
-@njit
-def _max_finite(a: np.ndarray) -> float:
-    """The largest finite element of ``a``; NaN when there is none."""
-    top = math.nan
-    for v in a:
-        if math.isfinite(v) and not v <= top:
-            top = v
-    return top
 
 
 @dataclass
@@ -116,7 +111,7 @@ class SimResult:
         tr = self.trace
         t = tr["t_s"]
         sep = tr["separation_m"]
-        i_min, i_seen, edges = _scan(sep, tr["n_visible"], tr["mode"])
+        i_min, i_seen, edges, max_speed = _scan(sep, tr["n_visible"], tr["mode"], tr["speed_mps"])
         has_obs = i_min >= 0
         min_sep = float(sep[i_min]) if has_obs else math.inf
         avoid = [[round(float(t[a]), 6), round(float(t[b - 1]) + self.step_s, 6)]
@@ -126,7 +121,6 @@ class SimResult:
         i_goal = _first_at_goal(t, tr["x_ned_m"], tr["y_ned_m"], tr["z_ned_m"], tr["speed_mps"],
                                 np.array(self.goal_ned_m), self.goal_tolerance_m,
                                 self.goal_speed_mps, avoid[-1][1] if avoid else 0.0)  # fmt: skip
-        max_speed = _max_finite(tr["speed_mps"])
         return {
             "scenario": self.scenario_name,
             "algorithm": self.algorithm,
