@@ -86,10 +86,9 @@ def closed_loop(
 
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     """Wall times (frames, 2) of the sensing and of the perception + filter + guidance of each
-    of ``frames`` LiDAR frames (:func:`hexavoid.sim.loop.sense` and
+    of ``frames`` LiDAR frames (:func:`~hexavoid.sim.loop.sense`, then
     :func:`~hexavoid.sim.loop.perceive` and :func:`~hexavoid.sim.loop.frame_step`, as the loop
-    runs them) on a cloud of ``n_points``
-    (see :data:`FRAME_CLOUD`)."""
+    runs them) on a cloud of ``n_points`` (see :data:`FRAME_CLOUD`)."""
     surface = xyz_rows(sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points))))
     lp, gp = LidarParams(), GuidanceParams()
     lid = pack_lidar(lp)

@@ -153,8 +153,8 @@ def _compile_on_two_cores() -> None:
 
 
 def warm_up(notice_after_s: float = 3.0) -> None:
-    """Run the warm-up scenario once per avoidance algorithm (0.19-0.22 s with a warm cache,
-    nearly all of it numba loading its target and the kernels).
+    """Run the warm-up scenario once per avoidance algorithm (0.23-0.27 s with a warm cache,
+    nearly all of it numba loading its target, 0.18-0.2 s, and the kernels, 0.06 s).
 
     On a cold cache numba compiles the closed loop first, on two cores; when the warm-up is
     still running after ``notice_after_s`` it says so once on stderr, so that a first run
