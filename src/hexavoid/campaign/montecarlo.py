@@ -92,6 +92,7 @@ def _draw_once(
     rng: np.random.Generator, d: DrawSpec, bounds: tuple[np.ndarray, np.ndarray], start: Vec,
     heading: Vec,
 ) -> _Draw:  # fmt: skip
+    """One draw of eqs 26-28 from ``rng``; the Encounter is built only for the kept one."""
     # six draws of rng.uniform(low, high) in order, which is low + (high - low) rng.random():
     # the same numbers (tests/test_campaign_generator.py), in a fifth of the time
     low, width = bounds
@@ -111,6 +112,7 @@ def _draw_once(
 
 
 def _encounter(draw: _Draw, rejected: int, excluded: bool) -> Encounter:
+    """The encounter of ``draw``, with the obstacle's velocity and acceleration (eq 29)."""
     v_o, a_o, u = draw.v_o, draw.a_o, draw.u
     return Encounter(
         l_p_m=draw.l_p, t_go_s=draw.t_go, v_o_mps=v_o, a_o_mps2=a_o, theta_p_rad=draw.theta,
