@@ -93,3 +93,11 @@ def test_the_goal_is_reached_at_rest_after_the_last_avoidance() -> None:
     assert s["goal_reached_time_s"] == 0.5  # 0.3 s: moving; 0.4 s: 0.6 m away
     assert s["min_separation_m"] is None and not s["collided"]
     assert s["first_detection_time_s"] is None and s["avoidance_intervals_s"] == [[0.1, 0.3]]
+
+
+def test_the_obstacles_rows_are_its_law_to_the_bit() -> None:
+    ob = Obstacle(1.5, np.array([10.0, -3.0, -2.0]), np.array([-2.1, 1.3, 0.1]),
+                  np.array([-0.5, 0.2, 0.01]), np.zeros((1, 3)))  # fmt: skip
+    t_s = np.arange(1234) * 0.01
+    assert np.array_equal(ob.position_rows(t_s), ob.position(t_s[:, None]).T)
+    assert np.array_equal(ob.velocity_rows(t_s), ob.velocity(t_s[:, None]).T)

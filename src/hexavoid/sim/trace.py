@@ -103,9 +103,9 @@ class Trace(Mapping[str, np.ndarray]):
             law, axis = _OBSTACLE[name]
             if law == "a":
                 return np.full(n, ob.a_ned[axis])
-            motion = (ob.position if law == "r" else ob.velocity)(self["t_s"][:, None])
+            motion = (ob.position_rows if law == "r" else ob.velocity_rows)(self["t_s"])
             columns = [c for c, (of, _) in _OBSTACLE.items() if of == law]
-            self._columns.update(zip(columns, np.ascontiguousarray(motion.T), strict=True))
+            self._columns.update(zip(columns, motion, strict=True))
             return self._columns[name]
         if name == "separation_m":
             if ob is None:

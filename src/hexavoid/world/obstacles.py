@@ -38,6 +38,14 @@ def _lattice(radius_m: float, spacing_m: float) -> np.ndarray:
     return radius_m * np.column_stack((rho * np.cos(lon), rho * np.sin(lon), z))
 
 
+def _position(r0: np.ndarray, v0: np.ndarray, a: np.ndarray, t_s: float | np.ndarray) -> np.ndarray:
+    return r0 + v0 * t_s + 0.5 * a * t_s * t_s
+
+
+def _velocity(v0: np.ndarray, a: np.ndarray, t_s: float | np.ndarray) -> np.ndarray:
+    return v0 + a * t_s
+
+
 @dataclass(frozen=True)
 class Obstacle:
     """A sphere moving as ``r(t) = r0 + v0 t + a t^2 / 2`` in NED [m, m/s, m/s^2]."""
@@ -50,11 +58,20 @@ class Obstacle:
 
     def position(self, t_s: float | np.ndarray) -> np.ndarray:
         """Centre [m, NED] at ``t_s`` [s]; ``t_s`` of shape (n, 1) gives (n, 3)."""
-        return self.r0_ned + self.v0_ned * t_s + 0.5 * self.a_ned * t_s * t_s
+        return _position(self.r0_ned, self.v0_ned, self.a_ned, t_s)
 
     def velocity(self, t_s: float | np.ndarray) -> np.ndarray:
         """Velocity [m/s, NED] at ``t_s`` [s]."""
-        return self.v0_ned + self.a_ned * t_s
+        return _velocity(self.v0_ned, self.a_ned, t_s)
+
+    def position_rows(self, t_s: np.ndarray) -> np.ndarray:
+        """:meth:`position` at the times ``t_s`` (n,) as rows x, y, z (3, n): the same
+        numbers, in the layout numpy computes twice as fast as (n, 3)."""
+        return _position(self.r0_ned[:, None], self.v0_ned[:, None], self.a_ned[:, None], t_s)
+
+    def velocity_rows(self, t_s: np.ndarray) -> np.ndarray:
+        """:meth:`velocity` at the times ``t_s`` (n,) as rows x, y, z (3, n)."""
+        return _velocity(self.v0_ned[:, None], self.a_ned[:, None], t_s)
 
     def surface_distance(self, r_ned: np.ndarray, t_s: float) -> float:
         """Distance [m] from ``r_ned`` to the surface, 0 at or inside it (OPEN-POINTS 9)."""
