@@ -34,7 +34,7 @@ def pieces() -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     vp = VehicleParams()
     x0 = np.zeros(N_STATE)
     x0[2], x0[8] = -3.0, 0.3
-    states, wrenches = np.empty((200, N_STATE)), np.empty((200, 4))
+    states, wrenches, v_ned = np.empty((200, N_STATE)), np.empty((200, 4)), np.empty((200, 3))
     x_end, ok = fly(
         x0,
         np.array([25.0, -4.0, -5.0]),
@@ -46,6 +46,7 @@ def pieces() -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         0.01,
         states,
         wrenches,
+        v_ned,
     )
     i, j, d2 = farthest_pair(np.random.default_rng(7).normal(size=(2000, 3)))
     res = simulate(load_scenario("sim1", ["duration_s=3.5"]))
@@ -53,6 +54,7 @@ def pieces() -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     arrays = {
         "states": states,
         "wrenches": wrenches,
+        "velocities_ned": v_ned,
         "x_end": x_end,
         **{"trace_" + k: v for k, v in res.trace.items()},
     }

@@ -130,7 +130,12 @@ def test_desired_tilt_is_clipped_at_the_limit(psi, step_ned, moments) -> None:
 
 def _fly_step(speed_limit_mps: float | None, n: int) -> np.ndarray:
     """States of a 100 m step north from hover, nose north, through control, mixer, RK4."""
-    states, wrenches = np.empty((n, N_STATE)), np.empty((n, 4))
+    return _fly_step_recorded(speed_limit_mps, n)[0]
+
+
+def _fly_step_recorded(speed_limit_mps: float | None, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_fly_step`'s states and the NED velocities the flight recorded."""
+    states, wrenches, v_ned = np.empty((n, N_STATE)), np.empty((n, 4)), np.empty((n, 3))
     B, B_pinv = allocation_matrix(VP), allocation_pinv(VP)
     _, ok = fly(
         _state(),
@@ -143,9 +148,17 @@ def _fly_step(speed_limit_mps: float | None, n: int) -> np.ndarray:
         DT,
         states,
         wrenches,
+        v_ned,
     )
     assert ok
-    return states
+    return states, v_ned
+
+
+def test_the_flight_records_each_states_ned_velocity() -> None:
+    """Eq 1 for every step: the velocity the RK4's first stage used is the state's."""
+    states, v_ned = _fly_step_recorded(None, 300)
+    expected = np.array([velocity_ned(x) for x in states])
+    assert np.array_equal(v_ned, expected) and np.abs(v_ned[:, 0]).max() > 1.0
 
 
 def test_closed_loop_pitch_stays_within_the_tilt_limit_and_its_overshoot() -> None:

@@ -26,10 +26,12 @@ def fly(
     dt: float,
     states: np.ndarray,
     wrenches: np.ndarray,
+    velocities_ned: np.ndarray,
 ) -> tuple[np.ndarray, bool]:
     """Advance ``states.shape[0]`` steps of ``dt`` [s] holding the guidance command.
 
-    Row k of ``states`` gets the state at the start of step k and row k of ``wrenches`` the
+    Row k of ``states`` gets the state at the start of step k, row k of ``velocities_ned`` its
+    velocity in NED [m/s] (eq 1, the RK4 step's first stage) and row k of ``wrenches`` the
     wrench the rotors made during it. Returns the final state and False on divergence, after
     which the rows of the steps not flown are NaN.
     """
@@ -41,10 +43,13 @@ def fly(
         u_cmd = control(x, r_cmd_ned, psi_cmd, ctl, veh)
         mix_into(u_cmd, B, B_pinv, w2, wrenches[k])
         rk4_into(x, wrenches[k], veh, dt, work, x_next)
+        for i in range(3):
+            velocities_ned[k, i] = work[0, i]  # k1 = dynamics(x): its first three are r_dot
         x, x_next = x_next, x
         for v in x:
             if not (abs(v) < _SANE_STATE):
                 fill_nan(states[k + 1 :])
                 fill_nan(wrenches[k + 1 :])
+                fill_nan(velocities_ned[k + 1 :])
                 return x, False
     return x, True

@@ -117,6 +117,7 @@ class LoopInputs(NamedTuple):
     sighted: tuple
     states: np.ndarray
     wrenches: np.ndarray
+    velocities_ned: np.ndarray
     frames: np.ndarray
     work: tuple
 
@@ -136,7 +137,8 @@ def _flight_dependencies(vehicle: tuple, dt: float, spf: int) -> tuple:
 def nominal_of(inputs: LoopInputs, n_frames: int) -> Nominal:
     """The first ``n_frames`` frames that ``run_frames`` flew into ``inputs``, as a nominal
     flight."""
-    return Nominal((inputs.states, inputs.wrenches, inputs.frames, n_frames),
+    return Nominal((inputs.states, inputs.wrenches, inputs.velocities_ned, inputs.frames,
+                    n_frames),
                    _flight_dependencies(inputs.vehicle, inputs.dt, inputs.spf))  # fmt: skip
 
 
@@ -161,7 +163,8 @@ def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> S
     return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc))
 
 
-_NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, FRAME_COLUMNS)), 0)
+_NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
+               np.empty((0, FRAME_COLUMNS)), 0)  # fmt: skip
 _NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0)
 
 
@@ -171,8 +174,8 @@ def loop_inputs(
     """The arguments of ``run_frames`` for ``sc`` in ``world``: the UAV at rest at its start,
     the packed parameters, ``nominal``'s flight (ValueError when another vehicle or controller
     flew it), ``sighting``'s frames (ValueError when it saw other obstacles or with another
-    LiDAR), and the output arrays: the frames filled with NaN, the states and wrenches left
-    for ``run_frames`` to write each step it records."""
+    LiDAR), and the output arrays: the frames filled with NaN, the states, wrenches and NED
+    velocities left for ``run_frames`` to write each step it records."""
     gp = sc.guidance
     dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
     n_frames = n_total // spf
@@ -194,6 +197,6 @@ def loop_inputs(
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
         _NO_SIGHTING if sighting is None else sighting.flight,
-        np.empty((n_total, N_STATE)), np.empty((n_total, 4)),
+        np.empty((n_total, N_STATE)), np.empty((n_total, 4)), np.empty((n_total, 3)),
         np.full((n_frames, FRAME_COLUMNS), np.nan), world.work,
     )  # fmt: skip

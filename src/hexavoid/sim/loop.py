@@ -141,7 +141,7 @@ def _follows(nominal: tuple, f: int, k0: int, x: np.ndarray, r_cmd: np.ndarray,
              psi_cmd: float) -> bool:  # fmt: skip
     """Whether frame ``f`` (first step ``k0``) starts in the state and with the command of
     ``nominal`` (:func:`nominal_flight`), and ``nominal`` holds the state after it."""
-    states, _, frames, n_frames = nominal
+    states, _, _, frames, n_frames = nominal
     if f + 1 >= n_frames or not _same(psi_cmd, frames[f, FRAME_CMD + 3]):
         return False
     for i in range(3):
@@ -155,14 +155,16 @@ def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
     track: tuple, guidance: tuple, stop: tuple, nominal: tuple, sighted: tuple,
-    states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray, work: tuple,
+    states: np.ndarray, wrenches: np.ndarray, velocities_ned: np.ndarray, frames: np.ndarray,
+    work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
     ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, Q, R, period_s,
     init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
     safety_margin_m, hold_s, memory); ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
-    ``nominal`` = (states, wrenches, frames, n_frames) of a nominal flight (n_frames 0: none);
+    ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
+    (n_frames 0: none);
     ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`.
     """
     veh, ctl, B, B_pinv = vehicle
@@ -201,16 +203,19 @@ def run_frames(
             and _clear(x, v_ned, f, centres, velocities)
         ):  # fmt: skip
             copy_into(states[k0], x)
+            copy_into(velocities_ned[k0], v_ned)
             fill_nan(wrenches[k0 : k0 + 1])  # the step the stop rule ended on flies no wrench
             return RUN_GOAL_REACHED, k0 + 1
         if _follows(nominal, f, k0, x, r_cmd, psi_cmd):
             for k in range(k0, k0 + spf):
                 copy_into(states[k], nominal[0][k])
                 copy_into(wrenches[k], nominal[1][k])
+                copy_into(velocities_ned[k], nominal[2][k])
             x = nominal[0][k0 + spf].copy()
             continue
-        x, ok = fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[k0 : k0 + spf],
-                    wrenches[k0 : k0 + spf])  # fmt: skip
+        steps = slice(k0, k0 + spf)
+        x, ok = fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[steps], wrenches[steps],
+                    velocities_ned[steps])  # fmt: skip
         if not ok:
             return RUN_DIVERGED, k0 + spf
     return RUN_TIME_LIMIT, frames.shape[0] * spf
@@ -238,7 +243,8 @@ def result_of(
     ``inputs`` for ``sc`` in ``world``."""
     gp = sc.guidance
     trace = assemble_trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
-                           inputs.frames, inputs.spf, inputs.dt)  # fmt: skip
+                           inputs.velocities_ned[:k_end], inputs.frames, inputs.spf,
+                           inputs.dt)  # fmt: skip
     return SimResult(
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,

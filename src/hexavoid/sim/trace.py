@@ -3,13 +3,10 @@ is read, so that a campaign, which reads a few of the fifty, does not write them
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from hexavoid.frames import dcm, ned_from_body
-from hexavoid.jit import njit
 from hexavoid.sim.result import TRACE_COLUMNS
 from hexavoid.world.obstacles import Obstacle
 
@@ -29,30 +26,17 @@ def _span(first: str, last: str) -> tuple[str, ...]:
     return TRACE_COLUMNS[TRACE_COLUMNS.index(first) : TRACE_COLUMNS.index(last) + 1]
 
 
-# where each column comes from: a column of the states, of the wrenches or of the frames, the
-# velocity kernel, or the obstacle's motion
+# where each column comes from: a column of the states, of the NED velocities the flight
+# recorded, of the wrenches or of the frames, or the obstacle's motion
 _STATE = {name: i for i, name in enumerate(_span("x_ned_m", "r_body_radps"))}
 _WRENCH = {name: i for i, name in enumerate(_span("thrust_N", "yaw_moment_Nm"))}
 _FRAME = {name: FRAME_CMD + i for i, name in enumerate(_span("cmd_x_ned_m", "cmd_psi_rad"))}
 _FRAME.update({name: FRAME_EST + i for i, name in enumerate(_span("est_x_ned_m", "mode"))})
-_VELOCITY = _span("vn_ned_mps", "speed_mps")
+_NED_VELOCITY = {name: i for i, name in enumerate(_span("vn_ned_mps", "vd_ned_mps"))}
 _OBSTACLE = {  # the obstacle's position, velocity and acceleration by axis
     name: (law, i) for i, a in enumerate("xyz") for law, name in (
         ("r", f"obs_{a}_ned_m"), ("v", f"obs_v{a}_ned_mps"), ("a", f"obs_a{a}_ned_mps2"))
 }  # fmt: skip
-
-
-@njit
-def _velocity_rows(states: np.ndarray) -> np.ndarray:
-    """vn, ve, vd [m/s, NED] (eq 1) and the speed of each state (rows of a (4, n) array)."""
-    n = states.shape[0]
-    out = np.empty((4, n))
-    for k in range(n):
-        x = states[k]
-        vn, ve, vd = ned_from_body(dcm(x[6], x[7], x[8]), x[3], x[4], x[5])
-        out[0, k], out[1, k], out[2, k] = vn, ve, vd
-        out[3, k] = math.sqrt(vn * vn + ve * ve + vd * vd)
-    return out
 
 
 class Trace(Mapping[str, np.ndarray]):
@@ -62,9 +46,11 @@ class Trace(Mapping[str, np.ndarray]):
     UAV to its surface, 0 at contact."""
 
     def __init__(self, obstacle: Obstacle | None, states: np.ndarray, wrenches: np.ndarray,
-                 frames: np.ndarray, steps_per_frame: int, dt_s: float) -> None:  # fmt: skip
+                 velocities_ned: np.ndarray, frames: np.ndarray, steps_per_frame: int,
+                 dt_s: float) -> None:  # fmt: skip
         self._obstacle, self._states, self._wrenches = obstacle, states, wrenches
-        self._frames, self._spf, self._dt_s = frames, steps_per_frame, dt_s
+        self._velocities_ned, self._frames = velocities_ned, frames
+        self._spf, self._dt_s = steps_per_frame, dt_s
         self._columns: dict[str, np.ndarray] = {}
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -90,10 +76,11 @@ class Trace(Mapping[str, np.ndarray]):
             return self._wrenches[:, _WRENCH[name]].copy()
         if name in _FRAME:  # each frame's value over its steps
             return np.repeat(self._frames[:, _FRAME[name]], self._spf)[:n]
-        if name in _VELOCITY:
-            rows = _velocity_rows(self._states)
-            self._columns.update(zip(_VELOCITY, rows, strict=True))
-            return rows[_VELOCITY.index(name)]
+        if name in _NED_VELOCITY:
+            return self._velocities_ned[:, _NED_VELOCITY[name]].copy()
+        if name == "speed_mps":
+            vn, ve, vd = (self[c] for c in _NED_VELOCITY)
+            return np.sqrt(vn * vn + ve * ve + vd * vd)
         if name == "t_s":
             return np.arange(n) * self._dt_s
         ob = self._obstacle
@@ -117,10 +104,10 @@ class Trace(Mapping[str, np.ndarray]):
 
 
 def assemble_trace(
-    obstacles: list[Obstacle], states: np.ndarray, wrenches: np.ndarray, frames: np.ndarray,
-    steps_per_frame: int, dt_s: float,
+    obstacles: list[Obstacle], states: np.ndarray, wrenches: np.ndarray,
+    velocities_ned: np.ndarray, frames: np.ndarray, steps_per_frame: int, dt_s: float,
 ) -> Trace:  # fmt: skip
-    """The :class:`Trace` of ``states`` (``wrenches``, ``frames``); the obstacle's columns are
-    those of the first obstacle."""
-    return Trace(obstacles[0] if obstacles else None, states, wrenches, frames,
-                 steps_per_frame, dt_s)  # fmt: skip
+    """The :class:`Trace` of ``states`` (``wrenches``, ``velocities_ned``, ``frames``); the
+    obstacle's columns are those of the first obstacle."""
+    return Trace(obstacles[0] if obstacles else None, states, wrenches, velocities_ned,
+                 frames, steps_per_frame, dt_s)  # fmt: skip

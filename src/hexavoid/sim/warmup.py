@@ -109,7 +109,9 @@ def compile_part(part: str) -> None:
                       1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
     else:
         veh, ctl, B, B_pinv = a.vehicle
-        fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[0 : a.spf], a.wrenches[0 : a.spf])
+        steps = slice(0, a.spf)
+        fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[steps], a.wrenches[steps],
+            a.velocities_ned[steps])  # fmt: skip
         result_of(sc, world, a, a.spf, ExitStatus.TIME_LIMIT)  # its trace's and summary's kernels
 
 

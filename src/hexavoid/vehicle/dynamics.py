@@ -71,7 +71,8 @@ def rk4_into(
     x: np.ndarray, u: np.ndarray, veh: np.ndarray, dt: float, work: np.ndarray, x_out: np.ndarray
 ) -> None:
     """One classical Runge-Kutta step of :func:`dynamics` with the wrench held over ``dt`` [s],
-    from ``x`` into ``x_out``; ``work`` (5, 12) is scratch space."""
+    from ``x`` into ``x_out``; ``work`` (5, 12) is scratch space, whose row 0 is left holding
+    ``dynamics(x, u)``."""
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
     dynamics_into(x, u, veh, k1)
     for i in range(N_STATE):
