@@ -1,5 +1,5 @@
 """The 100 Hz trace of a run, made from what the loop recorded: each column the first time it
-is read, so that a campaign, which reads a few of the fifty, does not write them all."""
+is read, so that a campaign, which reads a few of its 51, does not write them all."""
 
 from __future__ import annotations
 

@@ -112,7 +112,7 @@ def compile_part(part: str) -> None:
         steps = slice(0, a.spf)
         fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[steps], a.wrenches[steps],
             a.velocities_ned[steps])  # fmt: skip
-        result_of(sc, world, a, a.spf, ExitStatus.TIME_LIMIT)  # its trace's and summary's kernels
+        result_of(sc, world, a, a.spf, ExitStatus.TIME_LIMIT)  # compiles the summary's kernels
 
 
 _HELPER = """
