@@ -173,6 +173,45 @@ def test_time_to_threat_constant_velocity(r_uav, u, n_raw, d0, v_obs, v_uav, r_s
         assert t_a == pytest.approx(j * STEP_S, abs=1e-12)
 
 
+def _scanned_time_to_threat(r_uav, v_uav, xhat, r_s, horizon, step) -> float:
+    """Every grid point in turn, with the same arithmetic: what the skipping must return."""
+    for j in range(int(round(horizon / step)) + 1):
+        dt = j * step
+        o = predict_obstacle(xhat, dt)
+        d2 = sum((o[k] - (r_uav[k] + v_uav[k] * dt)) ** 2 for k in range(3))
+        if d2 < r_s * r_s:
+            return dt
+    return -1.0
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_time_to_threat_equals_the_step_by_step_scan(seed: int) -> None:
+    """Accelerating obstacles, grazing and near-tangent passes, threats that come after a long
+    quiet stretch, and none at all: the first grid point found is the scan's."""
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for _ in range(250):
+        r_uav, v_uav = rng.normal(scale=5.0, size=3), rng.normal(scale=3.0, size=3)
+        r_s = rng.uniform(0.5, 6.0)
+        u = unit_vector = rng.normal(size=3)
+        u /= np.linalg.norm(unit_vector)
+        # an obstacle 5-60 m away that meets the UAV's predicted track at t_meet with a miss
+        # of about r_s, or one anywhere at random
+        t_meet = rng.uniform(0.5, 25.0)
+        aim = r_uav + v_uav * t_meet + rng.normal(size=3) * r_s * 0.7
+        r_obs = aim + u * rng.uniform(5.0, 60.0)
+        v_obs, a_obs = (aim - r_obs) / t_meet, rng.normal(scale=0.02, size=3)
+        if rng.random() < 0.3:
+            r_obs, v_obs = rng.normal(scale=30.0, size=3), rng.normal(scale=4.0, size=3)
+            a_obs = rng.normal(scale=0.5, size=3)
+        xhat = np.zeros(9)
+        xhat[0::3], xhat[1::3], xhat[2::3] = r_obs, v_obs, a_obs
+        t_a = time_to_threat(r_uav, v_uav, xhat, r_s, HORIZON_S, STEP_S)
+        assert t_a == _scanned_time_to_threat(r_uav, v_uav, xhat, r_s, HORIZON_S, STEP_S)
+        hits += t_a > 0.0
+    assert hits > 20  # the cases include threats later than t = 0
+
+
 def test_time_to_threat_is_zero_when_already_within_r_s() -> None:
     xhat = _xhat((2.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     assert time_to_threat(np.zeros(3), np.zeros(3), xhat, 3.0, HORIZON_S, STEP_S) == 0.0

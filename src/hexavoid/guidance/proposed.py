@@ -52,9 +52,18 @@ def time_to_threat(
     r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float, horizon: float, step: float
 ) -> float:
     """t_a: the first Delta t_d on the grid ``0, step, ..., horizon`` at which the predicted
-    obstacle (eq 23) comes within r_s of the predicted UAV (eq 24: r + v dt); -1 if none."""
+    obstacle (eq 23) comes within r_s of the predicted UAV (eq 24: r + v dt); -1 if none.
+
+    The grid points that the relative motion cannot bring within r_s are not evaluated: the
+    offset d(t) = r + v t + a t^2 / 2 changes at most at |v| + |a| t, so from a point at
+    distance |d| the gap |d| - r_s stays open for a time :func:`_open_steps` bounds (with a
+    margin far above rounding), and the first point found is the scan's, step by step."""
     n = int(round(horizon / step))
-    for j in range(n + 1):
+    vx, vy, vz = xhat[1] - v_uav[0], xhat[4] - v_uav[1], xhat[7] - v_uav[2]
+    v_rel = math.sqrt(vx * vx + vy * vy + vz * vz) * (1.0 + 1e-9)
+    a_rel = math.sqrt(xhat[2] ** 2 + xhat[5] ** 2 + xhat[8] ** 2) * (1.0 + 1e-9)
+    j = 0
+    while j <= n:
         dt = j * step
         o = predict_obstacle(xhat, dt)
         d2 = 0.0
@@ -63,7 +72,24 @@ def time_to_threat(
             d2 += e * e
         if d2 < r_s * r_s:
             return dt
+        d = math.sqrt(d2)
+        j += 1 + _open_steps(d - r_s - 1e-9 * (d + r_s), v_rel + a_rel * dt, a_rel, step, n)
     return -1.0
+
+
+@njit
+def _open_steps(gap: float, speed: float, accel: float, step: float, most: int) -> int:
+    """How many grid steps after now a gap closing at most at ``speed + accel s`` (``s`` the
+    time from now) certainly stays open: s < the root of ``accel s^2 + speed s = gap``."""
+    if not gap > 0.0:
+        return 0
+    if accel > 0.0:
+        s = 2.0 * gap / (speed + math.sqrt(speed * speed + 4.0 * accel * gap))
+    elif speed > 0.0:
+        s = gap / speed
+    else:
+        return most  # nothing moves: what is not within r_s now never is
+    return int(min(s * (1.0 - 1e-9) / step, float(most)))
 
 
 @njit
