@@ -193,8 +193,8 @@ def test_time_to_threat_equals_the_step_by_step_scan(seed: int) -> None:
     for _ in range(250):
         r_uav, v_uav = rng.normal(scale=5.0, size=3), rng.normal(scale=3.0, size=3)
         r_s = rng.uniform(0.5, 6.0)
-        u = unit_vector = rng.normal(size=3)
-        u /= np.linalg.norm(unit_vector)
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
         # an obstacle 5-60 m away that meets the UAV's predicted track at t_meet with a miss
         # of about r_s, or one anywhere at random
         t_meet = rng.uniform(0.5, 25.0)

@@ -74,7 +74,7 @@ def _bounds(d: DrawSpec) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _Draw(NamedTuple):
-    """One draw of eqs 26-29, before the exclusions."""
+    """One draw of eqs 26-28, before the exclusions."""
 
     l_p: float
     v_o: float

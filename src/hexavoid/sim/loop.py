@@ -49,7 +49,7 @@ from hexavoid.sim.trace import (
     FRAME_MODE,
     FRAME_N_VISIBLE,
     FRAME_R_S,
-    assemble_trace,
+    Trace,
 )
 from hexavoid.vehicle.dynamics import velocity_ned
 
@@ -242,9 +242,10 @@ def result_of(
     """The result of the first ``k_end`` steps that :func:`run_frames` recorded into
     ``inputs`` for ``sc`` in ``world``."""
     gp = sc.guidance
-    trace = assemble_trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
-                           inputs.velocities_ned[:k_end], inputs.frames, inputs.spf,
-                           inputs.dt)  # fmt: skip
+    # the obstacle's columns are those of the first obstacle
+    trace = Trace(world.obstacles[0] if world.obstacles else None, inputs.states[:k_end],
+                  inputs.wrenches[:k_end], inputs.velocities_ned[:k_end], inputs.frames,
+                  inputs.spf, inputs.dt)  # fmt: skip
     return SimResult(
         scenario_name=sc.name, algorithm=gp.algorithm.value, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,

@@ -10,7 +10,7 @@ import numpy as np
 from hexavoid.sim.result import TRACE_COLUMNS
 from hexavoid.world.obstacles import Obstacle
 
-__all__ = ["Trace", "assemble_trace", "FRAME_COLUMNS", "FRAME_CMD", "FRAME_EST", "FRAME_MEAS",
+__all__ = ["Trace", "FRAME_COLUMNS", "FRAME_CMD", "FRAME_EST", "FRAME_MEAS",
            "FRAME_MEAS_R", "FRAME_R_S", "FRAME_N_VISIBLE", "FRAME_MODE"]  # fmt: skip
 
 # What the loop records once per LiDAR frame, repeated over the frame's 100 Hz steps, by the
@@ -101,13 +101,3 @@ class Trace(Mapping[str, np.ndarray]):
             gap = np.sqrt(dx * dx + dy * dy + dz * dz) - ob.radius_m
             return np.where(gap <= 0.0, 0.0, gap)  # 0 at contact; NaN stays NaN
         raise KeyError(name)
-
-
-def assemble_trace(
-    obstacles: list[Obstacle], states: np.ndarray, wrenches: np.ndarray,
-    velocities_ned: np.ndarray, frames: np.ndarray, steps_per_frame: int, dt_s: float,
-) -> Trace:  # fmt: skip
-    """The :class:`Trace` of ``states`` (``wrenches``, ``velocities_ned``, ``frames``); the
-    obstacle's columns are those of the first obstacle."""
-    return Trace(obstacles[0] if obstacles else None, states, wrenches, velocities_ned,
-                 frames, steps_per_frame, dt_s)  # fmt: skip
