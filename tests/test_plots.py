@@ -83,3 +83,22 @@ def test_compare_refuses_mixed_scenarios_and_empty_lists(
     with pytest.raises(ValueError, match="empty"):
         plot_compare_separation([], path)
     assert not path.exists()
+
+
+def test_campaign_series_segments_are_each_series_against_its_time() -> None:
+    """Figure 13's lines from the stored list column: a sliced, chunked column gives, per row,
+    [k dt, s_k] for its own samples only, as a per-row loop makes them."""
+    import pyarrow as pa
+
+    from hexavoid.plots.campaign import _series_segments
+
+    rows = [[3.0, 2.5, 2.0], [1.0], [4.0, 3.5], [0.5, 0.25, 0.0, 0.125]]
+    column = pa.chunked_array(
+        [pa.array(rows[:2], pa.list_(pa.float32())), pa.array(rows[2:], pa.list_(pa.float32()))]
+    ).slice(1)  # the first row dropped: offsets no longer start at 0
+    segments = _series_segments(column, 0.1)
+    assert len(segments) == 3
+    for seg, series in zip(segments, rows[1:], strict=True):
+        expected = np.column_stack((np.arange(len(series)) * 0.1, np.float32(series)))
+        np.testing.assert_array_equal(seg, expected)
+    assert _series_segments(column.slice(0, 0), 0.1) == []  # an algorithm with no run flown

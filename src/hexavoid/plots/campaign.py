@@ -9,6 +9,7 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.compute as pc
 from matplotlib.collections import LineCollection
 
@@ -30,6 +31,20 @@ __all__ = ["plot_campaign", "MAX_LINES"]
 MAX_LINES = 1000  # Figure 13 draws the cases with index below this (all of the paper's 500)
 
 
+def _series_segments(series: pa.ChunkedArray, dt_s: float) -> list[np.ndarray]:
+    """The separation series (list<float32>, none null) as (m, 2) arrays of [t, distance],
+    views of one array: no Python float per sample."""
+    lists = series.combine_chunks()
+    if len(lists) == 0:
+        return []
+    lengths = lists.value_lengths().to_numpy()
+    ends = np.cumsum(lengths)
+    xy = np.empty((int(ends[-1]), 2))
+    xy[:, 1] = lists.flatten().to_numpy()
+    xy[:, 0] = (np.arange(xy.shape[0]) - np.repeat(ends - lengths, lengths)) * dt_s
+    return np.split(xy, ends[:-1])
+
+
 def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
     """Figure 13: separation from the obstacle's surface against time, every case, and d_sm."""
     spec = store.spec
@@ -38,20 +53,18 @@ def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
     algos = [a.value for a in spec.algorithms]
     fig = new_figure(5.0 * len(algos), 4.0, left_in=0.75, wspace=0.08)
     axes = fig.subplots(1, len(algos), sharex=True, sharey=True, squeeze=False)[0]
-    dt = spec.series_period_s
     d_sm = spec.base.guidance.safety_margin_m
     for ax, algo in zip(axes, algos, strict=True):
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sub = sub.filter(pc.is_valid(sub.column("separation_m")))  # the runs that flew
-        series = [np.asarray(s, dtype=float) for s in sub.column("separation_m").to_pylist()]
+        segs = _series_segments(sub.column("separation_m"), spec.series_period_s)
         hit = sub.column("collided").fill_null(False).to_numpy()
-        segs = [np.column_stack((np.arange(s.size) * dt, s)) for s in series]
         colours = np.where(hit, OBSTACLE_COLOR, UAV_COLOR)
         ax.add_collection(LineCollection(segs, colors=colours, linewidths=0.5, alpha=0.5))
         draw_safety_margin(ax, d_sm)
         ax.autoscale()
         ax.set_ylim(0.0, spec.base.lidar.range_m)  # the part of each encounter in sensing range
-        set_title(ax, f"{algo}: {len(series)} cases" + (f" (index < {shown})" if n > shown else ""))
+        set_title(ax, f"{algo}: {len(segs)} cases" + (f" (index < {shown})" if n > shown else ""))
         ax.set_xlabel("t [s]")
         ax.legend(loc="upper right")
     axes[0].set_ylabel("distance to obstacle surface [m] (red: contact)")

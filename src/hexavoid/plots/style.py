@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -20,10 +20,12 @@ from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d import Axes3D
 
-from hexavoid.sim.result import SimResult
+if TYPE_CHECKING:  # a campaign's figures need no kernels
+    from hexavoid.sim.result import SimResult
 
 __all__ = [
-    "DPI", "UAV_COLOR", "OBSTACLE_COLOR", "AVOID_COLOR", "RUN_COLORS", "TrajectoryAxes",
+    "DPI", "PNG_COMPRESS_LEVEL", "UAV_COLOR", "OBSTACLE_COLOR", "AVOID_COLOR", "RUN_COLORS",
+    "TrajectoryAxes",
     "new_figure", "save_figure", "has_obstacle", "ned_to_map", "map_of",
     "index_at", "trajectory_figure", "draw_path", "draw_points", "draw_obstacle", "view_box",
     "draw_obstacle_track", "draw_start_and_goal",
@@ -32,6 +34,7 @@ __all__ = [
 ]  # fmt: skip
 
 DPI = 150
+PNG_COMPRESS_LEVEL = 1  # zlib's fastest: half the time of its default 6; files 8-16 % larger
 UAV_COLOR = "tab:blue"
 OBSTACLE_COLOR = "tab:red"
 AVOID_COLOR = "tab:orange"
@@ -78,7 +81,7 @@ def save_figure(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as a PNG at :data:`DPI`; returns ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, format="png")
+    fig.savefig(path, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     return path
 
 

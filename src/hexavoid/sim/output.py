@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
-
-import pyarrow as pa
-import pyarrow.parquet as pq
+from typing import TYPE_CHECKING, Any
 
 from hexavoid.errors import UserError
-from hexavoid.sim.result import SimResult
+
+if TYPE_CHECKING:  # the campaign store and its figures use this module without the kernels
+    from hexavoid.sim.result import SimResult
 
 __all__ = ["prepare_out_dir", "write_json", "write_trace", "write_run"]
 
@@ -35,6 +34,9 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
 
 
 def write_trace(path: Path, result: SimResult) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     pq.write_table(pa.table(dict(result.trace)), path)
 
 
