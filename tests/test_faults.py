@@ -27,13 +27,17 @@ def test_unstable_integration_ends_diverged_not_raised() -> None:
 
 
 def test_the_steps_a_diverged_frame_did_not_fly_are_nan() -> None:
-    # RK4 at 0.125 s diverges in the middle of a 1 s frame (8 steps)
-    sc = load_scenario("sim2", ["controller.dt_s=0.125", "lidar.period_s=1.0", "duration_s=60"])
-    tr = simulate(sc).trace
+    # RK4 at 0.2 s grows the attitude error about 100-fold a step: it diverges within the
+    # first 2 s frame (10 steps). (At 0.125 s, near the edge of RK4's region, it diverged on
+    # an Intel Xeon and reached the goal on an AMD EPYC.)
+    sc = load_scenario("sim2", ["controller.dt_s=0.2", "lidar.period_s=2.0", "duration_s=60"])
+    result = simulate(sc)
+    assert result.exit_status is ExitStatus.DIVERGED
+    tr = result.trace
     columns = TRACE_COLUMNS[1:13] + TRACE_COLUMNS[21:25]  # the state and the wrench
     rows = np.column_stack([tr[c] for c in columns])
     flown = int(np.isfinite(rows).all(axis=1).sum())
-    assert 0 < flown < rows.shape[0] and tr["t_s"].size % 8 == 0
+    assert 0 < flown < rows.shape[0] and tr["t_s"].size % 10 == 0
     assert np.isfinite(rows[:flown]).all() and np.isnan(rows[flown:]).all()
 
 

@@ -32,11 +32,12 @@ def write_pid(path):
 def fail(path):
     raise ValueError(f"no figure for {path.name}")
 
-out = Path(sys.argv[1])
-draws = [fail if name == "fail" else write_pid for name in sys.argv[2:]]
+out, processes = Path(sys.argv[1]), int(sys.argv[2])
+draws = [fail if name == "fail" else write_pid for name in sys.argv[3].split(",")]
+costs = [float(c) for c in sys.argv[4].split(",")] if len(sys.argv) > 4 else None
 paths = [out / f"{k}.txt" for k in range(len(draws))]
 try:
-    render(list(zip(draws, paths)))
+    render(list(zip(draws, paths)), costs, processes)
 except RuntimeError as err:
     print(json.dumps({"pid": os.getpid(), "error": str(err)}))
 else:
@@ -44,10 +45,14 @@ else:
 """
 
 
-def _fresh_render(out: Path, *draws: str) -> dict[str, Any]:
-    """Render jobs ("write" its pid, or "fail") in a fresh interpreter; what it printed."""
-    run = subprocess.run([sys.executable, "-c", _FRESH, str(out), *draws], capture_output=True,
-                         text=True, check=True, timeout=120)  # fmt: skip
+def _fresh_render(
+    out: Path, processes: int, draws: str, costs: str | None = None
+) -> dict[str, Any]:
+    """Render jobs (``draws``: "write" its pid, or "fail", comma-separated) on ``processes``
+    in a fresh interpreter; what it printed."""
+    args = [str(out), str(processes), draws, *([costs] if costs else [])]
+    run = subprocess.run([sys.executable, "-c", _FRESH, *args], capture_output=True, text=True,
+                         check=True, timeout=120)  # fmt: skip
     got: dict[str, Any] = json.loads(run.stdout.strip().splitlines()[-1])
     return got
 
@@ -57,13 +62,25 @@ def _write_pid(path: Path) -> None:
 
 
 def test_every_job_is_drawn_and_all_but_the_last_elsewhere(tmp_path: Path) -> None:
-    got = _fresh_render(tmp_path, "write", "write", "write")
+    got = _fresh_render(tmp_path, 3, "write,write,write")
     assert got["pids"][-1] == got["pid"]
     assert len(set(got["pids"])) == 3
 
 
+def test_jobs_are_spread_over_the_processes_by_cost(tmp_path: Path) -> None:
+    """Two processes, one job as costly as the other three: it is drawn alone, elsewhere;
+    with equal costs the shares alternate, and this process draws the last job's."""
+    got = _fresh_render(tmp_path, 2, "write,write,write,write", "3,1,1,1")
+    alone, *rest = got["pids"]
+    assert alone != got["pid"] and rest == [got["pid"]] * 3
+    got = _fresh_render(tmp_path, 2, "write,write,write,write")
+    assert got["pids"][1::2] == [got["pid"]] * 2 and len(set(got["pids"][0::2]) - {got["pid"]}) == 1
+    got = _fresh_render(tmp_path, 1, "write,write")
+    assert got["pids"] == [got["pid"]] * 2
+
+
 def test_a_failing_child_raises_here_with_its_traceback(tmp_path: Path) -> None:
-    got = _fresh_render(tmp_path, "fail", "write")
+    got = _fresh_render(tmp_path, 2, "fail,write")
     assert "ValueError: no figure for 0.txt" in got["error"] and "Traceback" in got["error"]
     assert int((tmp_path / "1.txt").read_text()) == got["pid"]  # the rest was drawn
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -26,6 +25,7 @@ from hexavoid.campaign.progress import Progress
 from hexavoid.campaign.spec import CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.errors import UserError
+from hexavoid.forking import usable_cores
 
 __all__ = ["run_campaign", "TARGET_BATCH_S", "default_workers"]
 
@@ -35,7 +35,7 @@ _MIN_COST_S = 1e-3  # floor of the per-scenario cost estimate (excluded draws co
 
 def default_workers() -> int:
     """The cores this process may run on."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return usable_cores()
 
 
 @contextlib.contextmanager

@@ -104,7 +104,8 @@ def plot_campaign(out: Path) -> list[Path]:
     except (OSError, ValueError, KeyError) as err:
         raise UserError(f"{out}: no readable summary.json ({err})") from None
     fig_dir = out / "figures"
-    return render([
+    jobs = [
         (partial(_separation_vs_time, store, n), fig_dir / "separation_all.png"),
         (partial(_min_separation, store, n), fig_dir / "min_separation.png"),
-    ])  # fmt: skip
+    ]
+    return render(jobs, costs=[2.5, 1.0])  # drawing times relative to each other, on sim3

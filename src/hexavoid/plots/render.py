@@ -3,8 +3,8 @@
 matplotlib draws on one core, and a run's figures take longer than the run itself. Where the
 platform forks and this process runs no other thread:
 
-- :func:`render` draws every figure but the last in a child process that inherits the data
-  (nothing is pickled), and the last one here;
+- :func:`render` draws the figures on as many processes as there are cores: children that
+  inherit the data (nothing is pickled), and this one, the jobs spread over them by cost;
 - :func:`figure_process` forks, before the work, a process that imports matplotlib and warms
   its fonts meanwhile, then draws what it is sent.
 
@@ -27,33 +27,41 @@ from pathlib import Path
 from typing import Any
 
 from hexavoid.errors import UserError
-from hexavoid.forking import can_fork
+from hexavoid.forking import can_fork, usable_cores
 
 __all__ = ["render", "figure_process"]
 
 Draw = Callable[[Path], object]  # draws one figure and writes it to the given path
 
 
-def render(jobs: Sequence[tuple[Draw, Path]]) -> list[Path]:
+def render(
+    jobs: Sequence[tuple[Draw, Path]], costs: Sequence[float] | None = None,
+    processes: int | None = None,
+) -> list[Path]:  # fmt: skip
     """Draw every ``(draw, path)`` job, concurrently where possible; returns the paths.
 
+    The jobs are spread over at most ``processes`` processes (default: the usable cores), by
+    their relative ``costs`` (default equal): the costliest first, each to the least loaded.
+    This process draws the share with the last job; each share is drawn in the jobs' order.
     A figure that cannot be written raises :class:`~hexavoid.errors.UserError`; any other
     failure of a child raises RuntimeError with the child's traceback.
     """
-    if len(jobs) < 2 or not can_fork():
+    shares = _spread(costs or [1.0] * len(jobs), processes or usable_cores())
+    if len(shares) < 2 or not can_fork():
         for draw, path in jobs:
             _draw(draw, path)
         return [path for _, path in jobs]
     ctx = multiprocessing.get_context("fork")
     children = []
-    for draw, path in jobs[:-1]:
+    for share in shares[:-1]:
         receive, send = ctx.Pipe(duplex=False)
-        child = ctx.Process(target=_draw_in_child, args=(draw, path, send))
+        child = ctx.Process(target=_draw_in_child, args=([jobs[k] for k in share], send))
         child.start()
         send.close()
         children.append((child, receive))
     try:
-        _draw(*jobs[-1])
+        for k in shares[-1]:
+            _draw(*jobs[k])
     finally:  # every child is waited for, whatever happened here
         outcomes = [_outcome(child, receive) for child, receive in children]
         for child, _ in children:
@@ -61,6 +69,19 @@ def render(jobs: Sequence[tuple[Draw, Path]]) -> list[Path]:
     for outcome in outcomes:
         _result(outcome)
     return [path for _, path in jobs]
+
+
+def _spread(costs: Sequence[float], processes: int) -> list[list[int]]:
+    """The job indices in at most ``processes`` shares of near-equal total cost (longest
+    processing time first), each in order; the share with the last job comes last."""
+    shares: list[list[int]] = [[] for _ in range(max(1, min(processes, len(costs))))]
+    loads = [0.0] * len(shares)
+    for k in sorted(range(len(costs)), key=lambda k: -costs[k]):
+        least = loads.index(min(loads))
+        shares[least].append(k)
+        loads[least] += costs[k]
+    shares = [sorted(share) for share in shares if share]
+    return sorted(shares, key=lambda share: share[-1] == len(costs) - 1)
 
 
 @contextmanager
@@ -147,9 +168,15 @@ def _draw(draw: Draw, path: Path) -> None:
         raise UserError(f"{path.parent}: cannot write ({err.strerror or err})") from None
 
 
-def _draw_in_child(draw: Draw, path: Path, send: Connection) -> None:
-    """Run in a child of :func:`render`: sends what :func:`_attempt` makes of the drawing."""
-    send.send(_attempt(partial(_draw, draw, path)))
+def _draw_in_child(jobs: list[tuple[Draw, Path]], send: Connection) -> None:
+    """Run in a child of :func:`render`: draws its jobs in turn and sends what
+    :func:`_attempt` makes of them (the first failure stops the rest)."""
+
+    def draw_all() -> None:
+        for draw, path in jobs:
+            _draw(draw, path)
+
+    send.send(_attempt(draw_all))
 
 
 def _attempt(work: Callable[[], Any]) -> tuple[str, Any]:

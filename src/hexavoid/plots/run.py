@@ -52,10 +52,11 @@ _KINEMATICS = (
 
 def plot_run(result: SimResult, out_dir: Path) -> list[Path]:
     """Write the run's figures under ``out_dir`` (created) and return their paths."""
-    jobs = [(_trajectory, "trajectory_3d.png"), (_states, "uav_states.png")]
-    if has_obstacle(result.trace):
-        jobs.append((_estimates, "estimates.png"))
-    return render([(partial(draw, result), Path(out_dir) / name) for draw, name in jobs])
+    jobs = [(_trajectory, "trajectory_3d.png", 1.0), (_states, "uav_states.png", 1.5)]
+    if has_obstacle(result.trace):  # the costs: drawing times relative to the first's, on sim2
+        jobs.append((_estimates, "estimates.png", 2.5))
+    return render([(partial(draw, result), Path(out_dir) / name) for draw, name, _ in jobs],
+                  costs=[cost for *_, cost in jobs])  # fmt: skip
 
 
 def _title(result: SimResult, what: str) -> str:
