@@ -69,7 +69,7 @@ def test_lidar_on_empty_and_nan_clouds_returns_no_points() -> None:
 
 
 def test_a_slow_block_says_so_once_on_stderr(capfd: pytest.CaptureFixture[str]) -> None:
-    """A first run compiles for about 15 s: past the notice time the warm-up says why, once;
+    """A first run compiles for 12-30 s: past the notice time the warm-up says why, once;
     a block that ends first says nothing, and no timer thread is left either way."""
     with notice_if_slow(0.01, "still busy"):
         time.sleep(0.5)

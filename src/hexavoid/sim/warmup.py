@@ -59,7 +59,7 @@ def warm_up_scenario(algorithm: Algorithm) -> Scenario:
 
 COLD_NOTICE = (
     "hexavoid: compiling the simulation kernels on first use "
-    "(about 15 s, once: later runs load them from the cache)"
+    "(12-30 s, once: later runs load them from the cache)"
 )
 
 
