@@ -22,6 +22,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from hexavoid.forking import usable_cores
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
@@ -54,10 +55,9 @@ def machine() -> dict[str, Any]:
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
                 break
-    from hexavoid.campaign.runner import default_workers
 
     return {
-        "cpu": cpu, "cores": default_workers(), "platform": platform.platform(),
+        "cpu": cpu, "cores": usable_cores(), "platform": platform.platform(),
         "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
     }  # fmt: skip
 
@@ -133,9 +133,9 @@ def campaign_wall(n: int = 500, workers: int | None = None, spec: str = "sim3") 
     and where the workers fork from (see :mod:`hexavoid.campaign.pool`): this process, which
     has the kernels loaded then, or the fork server."""
     from hexavoid.campaign.pool import forks_here
-    from hexavoid.campaign.runner import default_workers, run_campaign
+    from hexavoid.campaign.runner import run_campaign
 
-    workers = workers or default_workers()
+    workers = workers or usable_cores()
     fork_from = "this process" if forks_here() else "the fork server"
     with tempfile.TemporaryDirectory(prefix="hexavoid-bench-") as out:
         t0 = time.perf_counter()
@@ -243,14 +243,13 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200, mc_n: int
             repeats: int = 7, commands: bool = True) -> dict[str, Any]:  # fmt: skip
     """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document); the commands'
     wall times (:func:`command_walls`, half a minute) only with ``commands``."""
-    from hexavoid.campaign.runner import default_workers
 
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
     # throughput scaling, one worker against all, both with the kernels loaded before (the
     # first run also starts the fork server, where the workers fork from one)
     mc_one = campaign_wall(n=mc_n, workers=1)
-    mc = campaign_wall(n=mc_n) if default_workers() > 1 else mc_one
+    mc = campaign_wall(n=mc_n) if usable_cores() > 1 else mc_one
     rotor = rotorpy_dynamics()
     if rotor is None:
         notes["dynamics_vs_rotorpy"] = "RotorPy not installed (pip install 'hexavoid[bench]')"

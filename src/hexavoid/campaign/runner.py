@@ -27,22 +27,17 @@ from hexavoid.campaign.store import CampaignStore
 from hexavoid.errors import UserError
 from hexavoid.forking import usable_cores
 
-__all__ = ["run_campaign", "TARGET_BATCH_S", "default_workers"]
+__all__ = ["run_campaign", "TARGET_BATCH_S"]
 
 TARGET_BATCH_S = 1.0  # wall time one batch should take on one worker
 _MIN_COST_S = 1e-3  # floor of the per-scenario cost estimate (excluded draws cost ~nothing)
-
-
-def default_workers() -> int:
-    """The cores this process may run on."""
-    return usable_cores()
 
 
 @contextlib.contextmanager
 def _executor(workers: int | None, scheduler: str | None) -> Iterator[tuple[Executor, int]]:
     """The executor and its number of parallel slots."""
     if scheduler is None:
-        n = workers or default_workers()
+        n = workers or usable_cores()
         with local_pool(n) as pool:
             yield pool, n
         return
