@@ -180,11 +180,11 @@ def _cells_per_face_side(n: int) -> int:
     return max(1, int(math.sqrt(n / (6.0 * _PER_CELL))))
 
 
-@njit
 def farthest_pair_work(n: int) -> tuple:
     """Scratch space of :func:`farthest_pair_in` for clouds of up to ``n`` points; a loop that
     bounds a cloud every frame allocates it once. Rows: per point r, cell, index and
-    [x, y, z, r]; per cell its offset, max r, crowd row, fill, box and the lists of cells."""
+    [x, y, z, r]; per cell its offset, max r, crowd row, fill, box and the lists of cells.
+    Not compiled: it runs once a world, and compiling it took 1.1 s of a cold start."""
     ncell = 6 * _cells_per_face_side(n) ** 2
     return (
         np.empty(n), np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
@@ -268,10 +268,10 @@ def _slack_thr(best: float, rmax: float) -> float:
     return best - _REL_SLACK * (best + rmax * rmax)
 
 
-@njit
 def farthest_pair(P: np.ndarray) -> tuple[int, int, float]:
     """Exact farthest pair of the finite points ``P`` (n, 3): indices ``i < j`` and squared
-    distance. Same distance as :func:`farthest_pair_brute` (ties may pick another pair)."""
+    distance. Same distance as :func:`farthest_pair_brute` (ties may pick another pair).
+    :func:`farthest_pair_in` with scratch space made for ``P``."""
     return farthest_pair_in(P, farthest_pair_work(P.shape[0]))
 
 
