@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Literal, TypeVar
 
 import numba
 import numpy as np
 
-__all__ = ["njit", "jit_enabled", "copy_into", "fill_nan", "load_numba_target"]
+__all__ = ["njit", "njit_inline", "jit_enabled", "copy_into", "fill_nan", "load_numba_target"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -28,7 +28,19 @@ F = TypeVar("F", bound=Callable[..., object])
 def njit(fn: F) -> F:
     """Compile ``fn`` in nopython mode with an on-disk cache and numpy's error model (identity
     when JIT is disabled)."""
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[return-value]
+    return _compiled(fn, "never")
+
+
+def njit_inline(fn: F) -> F:
+    """:func:`njit`, and inlined into its compiled callers by numba itself (its
+    ``inline="always"``), for a small function between two large ones: compiled on its own it
+    would be one more kernel whose compile links and optimises everything it calls again."""
+    return _compiled(fn, "always")
+
+
+def _compiled(fn: F, inline: Literal["never", "always"]) -> F:
+    dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy", inline=inline)
+    return dispatcher(fn)  # type: ignore[return-value]
 
 
 def jit_enabled() -> bool:

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from hexavoid.jit import njit
+from hexavoid.jit import njit_inline
 from hexavoid.perception.farthest_pair import (
     farthest_pair,
     farthest_pair_brute,
@@ -25,7 +25,7 @@ ENCLOSE_FARTHEST_PAIR = 0  # eq 18 as written: radius d/2 about the midpoint
 ENCLOSE_ALL = 1  # OPEN-POINTS 19: grow the radius until every visible point is inside
 
 
-@njit
+@njit_inline
 def bounding_sphere(P: np.ndarray, mode: int, work: tuple) -> tuple[np.ndarray, float]:
     """Centre [m] and radius [m] of the bounding sphere of ``P`` (n >= 1, 3), before d_sm;
     ``work`` is :func:`farthest_pair_work` of at least n points.

@@ -26,7 +26,7 @@ from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import Algorithm, GuidanceParams
 from hexavoid.jit import jit_enabled, load_numba_target
-from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.perception.bounding import farthest_pair_in
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.loop import frame_step, perceive, result_of, run_frames, sense, simulate
@@ -96,8 +96,8 @@ def compile_part(part: str) -> None:
     x, centre = a.x, np.zeros(3)
     if part in ("perception", "frame"):
         pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0])
-        if part == "perception":
-            bounding_sphere(pts, a.enclose, a.work[1])
+        if part == "perception":  # the bounding sphere itself is inlined where it is called
+            farthest_pair_in(pts, a.work[1])
         else:
             seen, centre, radius = perceive(pts, a.enclose, a.work[1])
             frame_step(seen, centre, radius, x, velocity_ned(x), 0.0, a.track, a.guidance)
