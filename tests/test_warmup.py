@@ -17,7 +17,7 @@ _PROBE = """
 import json
 from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
-from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.perception.bounding import bounding_sphere, farthest_pair_in
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.loop import sense, perceive, frame_step, run_frames
 import hexavoid.sim.warmup as warmup
@@ -25,9 +25,9 @@ import sys
 if sys.argv[1:] == ["failing-helper"]:
     warmup._HELPER = "raise SystemExit(3)"
 warmup.warm_up(notice_after_s=3600.0)
-kernels = dict(sense=sense, bounding_sphere=bounding_sphere, track_step=track_step,
-               guidance_step=guidance_step, fly=fly, perceive=perceive, frame_step=frame_step,
-               run_frames=run_frames)
+kernels = dict(sense=sense, farthest_pair_in=farthest_pair_in, bounding_sphere=bounding_sphere,
+               track_step=track_step, guidance_step=guidance_step, fly=fly, perceive=perceive,
+               frame_step=frame_step, run_frames=run_frames)
 print(json.dumps({name: [len(k.stats.cache_hits), len(k.stats.cache_misses)]
                   for name, k in kernels.items()}))
 """
@@ -40,10 +40,10 @@ def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
                          text=True, check=True, timeout=600)  # fmt: skip
     stats = json.loads(run.stdout.strip().splitlines()[-1])
     hit, miss, untouched = [1, 0], [0, 1], [0, 0]
-    # compiled by the helper process (perception, then the frame), loaded here; the bounding
-    # sphere comes inside the frame's machine code
-    assert stats["sense"] == stats["perceive"] == stats["frame_step"] == hit
-    assert stats["bounding_sphere"] == untouched
+    # compiled by the helper process (perception, then the frame), loaded here; perceive and
+    # the bounding sphere are inlined into the frame loop by numba, never compiled alone
+    assert stats["sense"] == stats["farthest_pair_in"] == stats["frame_step"] == hit
+    assert stats["perceive"] == stats["bounding_sphere"] == untouched
     # compiled here (decision, flight), the frame loop last
     assert stats["track_step"] == stats["guidance_step"] == stats["fly"] == miss
     assert stats["run_frames"] == miss

@@ -25,7 +25,7 @@ import numpy as np
 from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready, track_step
 from hexavoid.guidance.command import AVOID, guidance_step
 from hexavoid.guidance.options import Algorithm
-from hexavoid.jit import copy_into, fill_nan, njit
+from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
@@ -86,7 +86,7 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
     return True
 
 
-@njit
+@njit_inline
 def perceive(pts: np.ndarray, enclose: int, fp_work: tuple) -> tuple[bool, np.ndarray, float]:
     """Whether the LiDAR returned any of the points ``pts`` (n, 3), and their bounding
     sphere's centre [m, NED] and radius [m] (zeros when none). ``fp_work`` is

@@ -29,7 +29,7 @@ from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.bounding import farthest_pair_in
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
-from hexavoid.sim.loop import frame_step, perceive, result_of, run_frames, sense, simulate
+from hexavoid.sim.loop import frame_step, result_of, run_frames, sense, simulate
 from hexavoid.sim.result import ExitStatus
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
 from hexavoid.vehicle.dynamics import velocity_ned
@@ -82,25 +82,22 @@ COMPILE_PARTS = ("perception", "decision", "flight", "frame")
 
 def compile_part(part: str) -> None:
     """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
-    called with the argument types the loop calls them with: ``"perception"`` (sensing,
-    bounding sphere), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps, their
-    trace and its summary) or ``"frame"`` (:func:`~hexavoid.sim.loop.perceive` and
-    :func:`~hexavoid.sim.loop.frame_step`, which call the first two). A call that drifted
-    from the loop's would only make the loop compile that kernel again itself: a slower cold
-    start, the same results."""
+    called with the argument types the loop calls them with: ``"perception"`` (sensing, the
+    farthest pair; :func:`~hexavoid.sim.loop.perceive` and the bounding sphere are inlined
+    into the loop), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps, their
+    trace and its summary) or ``"frame"`` (:func:`~hexavoid.sim.loop.frame_step`, which calls
+    the decision's). A call that drifted from the loop's would only make the loop compile that
+    kernel again itself: a slower cold start, the same results."""
     if part not in COMPILE_PARTS:
         raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
     sc = warm_up_scenario(Algorithm.PROPOSED)
     world = build_world(sc)
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
-    if part in ("perception", "frame"):
-        pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0])
-        if part == "perception":  # the bounding sphere itself is inlined where it is called
-            farthest_pair_in(pts, a.work[1])
-        else:
-            seen, centre, radius = perceive(pts, a.enclose, a.work[1])
-            frame_step(seen, centre, radius, x, velocity_ned(x), 0.0, a.track, a.guidance)
+    if part == "perception":  # perceive and the bounding sphere are inlined where called
+        farthest_pair_in(sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0]), a.work[1])
+    elif part == "frame":
+        frame_step(True, centre, 1.0, x, velocity_ned(x), 0.0, a.track, a.guidance)
     elif part == "decision":
         xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = a.track
         track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
