@@ -55,7 +55,6 @@ def machine() -> dict[str, Any]:
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
                 break
-
     return {
         "cpu": cpu, "cores": usable_cores(), "platform": platform.platform(),
         "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
@@ -243,7 +242,6 @@ def run_all(points: tuple[int, ...] = FRAME_POINTS, frames: int = 200, mc_n: int
             repeats: int = 7, commands: bool = True) -> dict[str, Any]:  # fmt: skip
     """Every figure of ``hexavoid bench`` in one dict (the ``--json`` document); the commands'
     wall times (:func:`command_walls`, half a minute) only with ``commands``."""
-
     notes: dict[str, str] = {}
     loop = closed_loop(repeats=repeats)
     # throughput scaling, one worker against all, both with the kernels loaded before (the
