@@ -48,8 +48,7 @@ def render(
     """
     shares = _spread(costs or [1.0] * len(jobs), processes or usable_cores())
     if len(shares) < 2 or not can_fork():
-        for draw, path in jobs:
-            _draw(draw, path)
+        _draw_all(jobs)
         return [path for _, path in jobs]
     ctx = multiprocessing.get_context("fork")
     children = []
@@ -60,8 +59,7 @@ def render(
         send.close()
         children.append((child, receive))
     try:
-        for k in shares[-1]:
-            _draw(*jobs[k])
+        _draw_all([jobs[k] for k in shares[-1]])
     finally:  # every child is waited for, whatever happened here
         outcomes = [_outcome(child, receive) for child, receive in children]
         for child, _ in children:
@@ -168,15 +166,16 @@ def _draw(draw: Draw, path: Path) -> None:
         raise UserError(f"{path.parent}: cannot write ({err.strerror or err})") from None
 
 
+def _draw_all(jobs: Sequence[tuple[Draw, Path]]) -> None:
+    """Draw the jobs in turn; the first failure stops the rest."""
+    for draw, path in jobs:
+        _draw(draw, path)
+
+
 def _draw_in_child(jobs: list[tuple[Draw, Path]], send: Connection) -> None:
-    """Run in a child of :func:`render`: draws its jobs in turn and sends what
-    :func:`_attempt` makes of them (the first failure stops the rest)."""
-
-    def draw_all() -> None:
-        for draw, path in jobs:
-            _draw(draw, path)
-
-    send.send(_attempt(draw_all))
+    """Run in a child of :func:`render`: sends what :func:`_attempt` makes of drawing its
+    jobs."""
+    send.send(_attempt(partial(_draw_all, jobs)))
 
 
 def _attempt(work: Callable[[], Any]) -> tuple[str, Any]:

@@ -26,7 +26,7 @@ from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import Algorithm, GuidanceParams
 from hexavoid.jit import jit_enabled, load_numba_target
-from hexavoid.perception.bounding import farthest_pair_in
+from hexavoid.perception.farthest_pair import farthest_pair_in
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.loop import frame_step, result_of, run_frames, sense, simulate
