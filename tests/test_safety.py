@@ -37,7 +37,8 @@ def test_code_in_a_scenario_is_data_and_outputs_stay_under_out(tmp_path: Path) -
     assert "CODE 0" in proc.stdout, proc.stderr
     assert not canary.exists()
     assert list(work.iterdir()) == []  # nothing written outside --out
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["summary.json", "trace.parquet"]
+    written = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert written == [".hexavoid.lock", "summary.json", "trace.parquet"]
 
 
 def test_a_local_campaign_never_loads_the_dask_client(tmp_path: Path) -> None:

@@ -21,7 +21,7 @@ from hexavoid.guidance.options import Algorithm
 from hexavoid.sim.inputs import Nominal, Sighting
 from hexavoid.sim.loop import nominal_flight, simulate_sighted
 
-__all__ = ["run_batch", "scenario_rows"]
+__all__ = ["run_batch", "scenario_rows", "error_rows"]
 
 # Fields of a run's summary copied into its row unchanged.
 _OUTCOME = (
@@ -32,6 +32,12 @@ _OUTCOME = (
 
 def _describe(err: BaseException) -> str:
     return f"{type(err).__name__}: {err}"
+
+
+def error_rows(spec: CampaignSpec, index: int, error: str) -> list[dict[str, Any]]:
+    """The rows of scenario ``index`` when it could not be flown at all: ``error`` says why."""
+    return [{"index": index, "algorithm": a.value, "excluded": False, "error": error}
+            for a in spec.algorithms]  # fmt: skip
 
 
 def _draw_fields(enc: Encounter) -> dict[str, Any]:
@@ -56,11 +62,8 @@ def scenario_rows(
     as does the sighting of its first run, given to the others."""
     try:
         enc = draw_encounter(scenario_rng(seed, index), spec)
-    except ValueError as err:
-        return [
-            {"index": index, "algorithm": a.value, "excluded": False, "error": _describe(err)}
-            for a in spec.algorithms
-        ]
+    except Exception as err:  # recorded with its error (e.g. an overflow); the campaign goes on
+        return error_rows(spec, index, _describe(err))
     rows = {a: {"index": index, "algorithm": a.value, **_draw_fields(enc)} for a in spec.algorithms}
     if enc.excluded:
         return list(rows.values())
@@ -72,13 +75,15 @@ def scenario_rows(
         try:
             result, seen = simulate_sighted(encounter_scenario(spec, index, enc, algo), nominal,
                                             sighting)  # fmt: skip
+            outcome = {k: result.summary[k] for k in _OUTCOME}
+            outcome["separation_m"] = result.trace["separation_m"][:: spec.series_stride].astype(
+                np.float32
+            )
         except Exception as err:  # recorded with its error; the campaign goes on
             row["error"] = _describe(err)
         else:
             sighting = seen if sighting is None else sighting
-            row.update({k: result.summary[k] for k in _OUTCOME})
-            sep = result.trace["separation_m"][:: spec.series_stride]
-            row["separation_m"] = sep.astype(np.float32)
+            row.update(outcome)
         row["wall_time_s"] = time.perf_counter() - wall0
     return list(rows.values())
 

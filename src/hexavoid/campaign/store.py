@@ -1,11 +1,17 @@
-"""The campaign folder: ``manifest.json`` and ``runs.parquet/``, one Parquet file per batch.
+"""The campaign folder: ``manifest.json``, ``runs.parquet/`` (one Parquet file per batch) and
+the ledger ``batches.jsonl`` (:mod:`hexavoid.campaign.ledger`) that records every batch.
 
-``runs.parquet`` is a folder (a Parquet dataset) holding one file per finished batch, each
-written under a hidden temporary name, flushed to disk and renamed into place, so a file
-either is whole or is not there. The files are the record of what is done: re-opening the
-folder with the same spec and seed resumes from them. The manifest holds the spec, the seed
-and the fingerprint of the code that wrote the rows; a different one on an existing folder is
-refused unless ``force`` clears the folder.
+Each finished batch is serialised in memory, hashed, written under a hidden temporary name
+that carries the writer's identity, flushed to disk, recorded in the ledger and renamed into
+place. Re-opening the folder with the same spec and seed resumes from the recorded batches
+after checking every file against its record; rows are only ever read from bytes that hash
+as recorded. A file that fails (not recorded, changed, overlapping) stops the campaign with a
+:class:`UserError` naming it, unless ``repair`` sets it aside in ``set-aside/`` so that its
+scenarios are flown again. The manifest holds the spec, the seed and the fingerprint of the
+code that wrote the rows; a different one on an existing folder is refused unless ``force``
+deletes what hexavoid wrote there (and nothing else).
+
+The caller holds the folder's writer lock (:func:`hexavoid.outdir.writer_lock`).
 
 pyarrow's parquet, dataset and compute modules are imported where they are used (0.1 s): a
 campaign's start, which its workers wait for, does not need them.
@@ -13,28 +19,29 @@ campaign's start, which its workers wait for, does not need them.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
 import os
-import shutil
+import re
 from importlib.metadata import version
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
 from pydantic import ValidationError
 
+from hexavoid.campaign import ledger
+from hexavoid.campaign.ledger import LEDGER, BatchRecord, Problem
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.errors import UserError
-from hexavoid.sim.output import prepare_out_dir, write_json
+from hexavoid.outdir import folder_kind, refuse_links, writer_id
+from hexavoid.sim.output import write_json
 from hexavoid.validation import format_validation_error
 
-if TYPE_CHECKING:
-    import pyarrow.dataset as ds
-
-__all__ = ["SCHEMA", "CampaignStore", "OUTPUT_NAMES", "code_fingerprint"]
+__all__ = ["SCHEMA", "CampaignStore", "FIGURES", "SET_ASIDE", "code_fingerprint"]
 
 _F, _I, _B, _S = pa.float64(), pa.int64(), pa.bool_(), pa.string()
 # One row per (scenario index, algorithm): the draw, the run's outcome, its timing.
@@ -54,9 +61,12 @@ SCHEMA = pa.schema(
     ]
 )  # fmt: skip
 
-_MANIFEST, _RUNS = "manifest.json", "runs.parquet"
-OUTPUT_NAMES = (_MANIFEST, _RUNS, "summary.json", "figures")  # what force clears
-_FORMAT = 1
+_MANIFEST, _RUNS, _SUMMARY, _FIGURES = "manifest.json", "runs.parquet", "summary.json", "figures"
+FIGURES = ("separation_all.png", "min_separation.png")  # what the campaign's figures are named
+SET_ASIDE = "set-aside"  # where repair moves the files that fail the check
+_FORMAT = 2  # 2: the ledger records every batch
+_OUR_TMP = re.compile(r"\..+\.\d+-[0-9a-f]+\.tmp")  # a temporary file of a hexavoid writer
+_V1_BATCH = re.compile(r"part-\d{10}\.parquet")  # format 1 kept no ledger: its batch names
 
 
 def _read_manifest(path: Path) -> dict[str, Any]:
@@ -94,37 +104,55 @@ def _spec_json(spec: CampaignSpec) -> dict[str, Any]:
     return spec.model_dump(mode="json", exclude={"base": {"guidance": {"algorithm"}}})
 
 
+def _problems_line(out: Path, problems: list[Problem]) -> str:
+    first = problems[0]
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    return f"--out {out}: {_RUNS}/{first.name}: {first.reason}{more}"
+
+
 class CampaignStore:
     """A campaign folder ``out`` for one spec and seed: :meth:`open` it to run, or read an
-    :meth:`existing` one."""
+    :meth:`existing` one. ``records``: the batches it holds, checked."""
 
     def __init__(self, out: Path, spec: CampaignSpec, seed: int) -> None:
         self.out, self.spec, self.seed = out, spec, seed
         self.runs_dir = out / _RUNS
+        self.records: list[BatchRecord] = []
+        self.set_aside: list[Problem] = []  # what open(repair=True) moved to SET_ASIDE
 
     @classmethod
     def open(
         cls, out: Path, spec: CampaignSpec, seed: int, *, force: bool = False,
-        restart_other_code: bool = False,
+        restart_other_code: bool = False, repair: bool = False,
     ) -> CampaignStore:  # fmt: skip
-        """Create ``out`` or resume it: a folder holding another spec or seed, or rows written
-        by other hexavoid code, is refused, unless ``force`` clears its campaign files
-        (:data:`OUTPUT_NAMES`) first; ``restart_other_code`` clears them only in that last
-        case (the same campaign, other code: its rows are out of date)."""
+        """Create ``out`` or resume it. Refused: a run's folder; a folder holding another
+        spec or seed, or rows written by other hexavoid code, unless ``force`` deletes what
+        hexavoid wrote there first (``restart_other_code`` does so only in that last case:
+        the same campaign, other code); a folder that is not a campaign but holds a file of
+        the campaign's names; and batch files that fail the ledger's check, unless
+        ``repair`` sets them aside."""
         store = cls(out, spec, seed)
+        kind = folder_kind(out)
+        if kind == "run":
+            raise UserError(f"--out {out} holds a hexavoid run (trace.parquet), not a campaign; "
+                            "use another --out")  # fmt: skip
+        refuse_links(out, (_MANIFEST, LEDGER, _RUNS, _SUMMARY, _FIGURES, SET_ASIDE,
+                           *(f"{_FIGURES}/{name}" for name in FIGURES)))  # fmt: skip
+        if force and kind == "other":
+            raise UserError(f"--force: --out {out} is not a hexavoid campaign (no {_MANIFEST}); "
+                            "nothing deleted")  # fmt: skip
         manifest = {"format": _FORMAT, "spec": _spec_json(spec), "seed": seed,
                     "code": code_fingerprint()}  # fmt: skip
-        path = out / _MANIFEST
         held = None
-        if not force and path.exists():
-            held = {k: _read_manifest(path).get(k) for k in manifest}
-        other_code = held is not None and held != manifest and {**held, "code": None} == {
-            **manifest, "code": None}  # fmt: skip
+        if not force and kind == "campaign":
+            held = {k: _read_manifest(out / _MANIFEST).get(k) for k in manifest}
+        same = held is not None and {**held, "code": None, "format": None} == {
+            **manifest, "code": None, "format": None}  # fmt: skip
+        other_code = same and held != manifest
         if force or (other_code and restart_other_code):
             store._clear()
             held = None
-        prepare_out_dir(out)
-        if held is not None and held != manifest:
+        elif held is not None and held != manifest:
             what = (
                 "rows written by other hexavoid code, which a resume would mix with this code's"
                 if other_code
@@ -134,40 +162,93 @@ class CampaignStore:
                 f"--out {out} holds {what}; use another --out, or --force to start over"
             )
         if held is None:
-            if store.runs_dir.exists():
-                raise UserError(f"--out {out}: {_RUNS} exists without {_MANIFEST}; use --force")
+            foreign = [n for n in (_RUNS, LEDGER, _SUMMARY, _FIGURES) if os.path.lexists(out / n)]
+            if foreign:
+                raise UserError(f"--out {out} holds {', '.join(foreign)} that no hexavoid "
+                                f"campaign wrote (no {_MANIFEST}); use another --out")  # fmt: skip
             store.write_json(
                 _MANIFEST, {**manifest, "created_with": f"hexavoid {version('hexavoid')}"}
             )
         try:
             store.runs_dir.mkdir(exist_ok=True)
-            for stale in store.runs_dir.glob(".*.tmp"):  # left by a killed run
-                stale.unlink()
+            store._remove_stale_tmp()
+            store._check(repair)
         except OSError as err:
             raise UserError(f"--out {out}: cannot write there ({err.strerror or err})") from None
         return store
 
     @classmethod
     def existing(cls, out: Path) -> CampaignStore:
-        """The campaign already in ``out``, to read (its spec and seed from the manifest)."""
+        """The campaign already in ``out``, to read (its spec and seed from the manifest;
+        its batches checked against the ledger)."""
         path = out / _MANIFEST
         if not path.is_file():
             raise UserError(f"{out}: not a campaign folder (no {_MANIFEST})")
         held = _read_manifest(path)
         try:
-            return cls(out, CampaignSpec.model_validate(held["spec"]), int(held["seed"]))
+            store = cls(out, CampaignSpec.model_validate(held["spec"]), int(held["seed"]))
         except ValidationError as err:
             raise UserError(format_validation_error(err, prefix=f"{path}: spec.")) from None
         except (KeyError, TypeError, ValueError) as err:
             raise UserError(f"{path}: not a valid manifest ({err!r})") from None
+        store._check(repair=False)
+        return store
+
+    def _check(self, repair: bool) -> None:
+        """Load the ledger and check the batch files against it (see the module doc)."""
+        records, problems = ledger.read_ledger(self.out / LEDGER)
+        good, bad = ledger.check(self.runs_dir, records)
+        problems += bad
+        if problems and not repair:
+            raise UserError(f"{_problems_line(self.out, problems)}; --repair sets the bad "
+                            "files aside and flies their scenarios again")  # fmt: skip
+        for problem in problems:
+            if os.path.lexists(self.runs_dir / problem.name):
+                self._move_aside(problem.name)
+        self.set_aside = problems
+        if len(good) != len(records) or problems:  # drop what is set aside or never landed
+            ledger.rewrite(self.out / LEDGER, good, writer_id())
+        self.records = good
+
+    def _move_aside(self, name: str) -> None:
+        dest_dir = self.out / SET_ASIDE
+        dest_dir.mkdir(exist_ok=True)
+        dest, k = dest_dir / name, 0
+        while os.path.lexists(dest):
+            k += 1
+            dest = dest_dir / f"{name}.{k}"
+        os.rename(self.runs_dir / name, dest)
+
+    def _remove_stale_tmp(self) -> None:
+        """Temporary files a killed writer left (the lock says no writer is alive)."""
+        for folder in (self.out, self.runs_dir):
+            for name in os.listdir(folder):
+                if _OUR_TMP.fullmatch(name) and (folder / name).is_file():
+                    (folder / name).unlink()
 
     def _clear(self) -> None:
-        for name in OUTPUT_NAMES:
-            p = self.out / name
-            if p.is_dir():
-                shutil.rmtree(p)
-            elif p.exists():
-                p.unlink()
+        """Delete what hexavoid wrote here (the ledger's batches, the manifest, the ledger,
+        the summary and the figures), after checking that runs.parquet holds nothing else;
+        never follows a link; leaves anything else in place."""
+        records, _ = ledger.read_ledger(self.out / LEDGER)
+        fmt = _read_manifest(self.out / _MANIFEST).get("format")
+        ours = set(records)
+        names = os.listdir(self.runs_dir) if self.runs_dir.is_dir() else []
+        stray = [n for n in names if n not in ours and not _OUR_TMP.fullmatch(n)
+                 and not (fmt == 1 and _V1_BATCH.fullmatch(n))]  # fmt: skip
+        if stray:
+            raise UserError(f"--force: --out {self.out}: {_RUNS}/ holds {len(stray)} file(s) "
+                            f"hexavoid did not write ({stray[0]}, ...); move them away first; "
+                            "nothing deleted")  # fmt: skip
+        files = [self.runs_dir / n for n in names]
+        files += [self.out / _FIGURES / n for n in FIGURES]
+        files += [self.out / n for n in (_SUMMARY, LEDGER, _MANIFEST)]
+        for path in files:
+            if path.is_file() and not path.is_symlink():
+                path.unlink()
+        for folder in (self.runs_dir, self.out / _FIGURES):
+            with contextlib.suppress(OSError):  # not there, or holds someone else's files
+                folder.rmdir()
 
     def write_json(self, name: str, data: dict[str, Any]) -> Path:
         """Write ``out/name`` atomically; a full disk or lost folder is a user error."""
@@ -178,43 +259,52 @@ class CampaignStore:
             raise UserError(f"{path}: cannot write ({err.strerror or err})") from None
         return path
 
-    def dataset(self) -> ds.Dataset:
-        """The finished rows as a pyarrow dataset (hidden temporary files are ignored)."""
-        import pyarrow.dataset as ds
-
-        return ds.dataset(self.runs_dir, format="parquet", schema=SCHEMA)
-
     def done_indices(self) -> np.ndarray:
         """Sorted indices of the scenarios whose rows are stored."""
-        if not any(not p.name.startswith((".", "_")) for p in self.runs_dir.iterdir()):
-            return np.empty(0, dtype=np.int64)  # a new campaign: no dataset to open
-        idx = self.dataset().to_table(columns=["index"]).column("index").to_numpy()
-        return np.unique(idx)
+        if not self.records:
+            return np.empty(0, dtype=np.int64)
+        return np.sort(np.concatenate([r.indices() for r in self.records]))
 
     def write_batch(self, table: pa.Table) -> Path:
-        """Store one finished batch atomically; its name is its first scenario index."""
-        import pyarrow.compute as pc
+        """Store one finished batch (see the module doc); its name is its first index."""
         import pyarrow.parquet as pq
 
-        first = int(pc.min(table.column("index")).as_py())
-        final = self.runs_dir / f"part-{first:010d}.parquet"
-        tmp = self.runs_dir / f".{final.name}.tmp"
+        indices = table.column("index").to_numpy()
+        ranges = ledger.ranges_of(indices)
+        final = self.runs_dir / f"part-{ranges[0][0]:010d}.parquet"
+        sink = pa.BufferOutputStream()
+        pq.write_table(table, sink)
+        data = sink.getvalue().to_pybytes()
+        record = BatchRecord(final.name, ranges, table.num_rows, ledger.sha256_of(data))
+        tmp = self.runs_dir / f".{final.name}.{writer_id()}.tmp"
         try:
             with open(tmp, "wb") as f:
-                pq.write_table(table, f)
+                f.write(data)
                 f.flush()
                 os.fsync(f.fileno())
+            ledger.append(self.out / LEDGER, record)
             os.replace(tmp, final)
         except OSError as err:
             tmp.unlink(missing_ok=True)
             raise UserError(f"{final}: cannot write ({err.strerror or err})") from None
+        self.records.append(record)
         return final
 
     def read(self, columns: list[str], n: int) -> pa.Table:
         """Index, algorithm and the named columns of the rows with ``index < n``, sorted by
-        algorithm and index."""
-        import pyarrow.dataset as ds
+        algorithm and index; read from bytes that hash as the ledger records."""
+        import pyarrow.compute as pc
+        import pyarrow.parquet as pq
 
         columns = list(dict.fromkeys(["index", "algorithm", *columns]))
-        table = self.dataset().to_table(columns=columns, filter=ds.field("index") < n)
+        tables = [pa.Table.from_batches([], SCHEMA).select(columns)]
+        for record in self.records:
+            path = self.runs_dir / record.file
+            data = path.read_bytes() if path.is_file() else b""
+            if ledger.sha256_of(data) != record.sha256:
+                raise UserError(_problems_line(self.out, [Problem(record.file, "changed while "
+                                "the campaign ran")]) + "; run again with --repair")  # fmt: skip
+            tables.append(pq.read_table(pa.BufferReader(data), columns=columns, schema=SCHEMA))
+        table = pa.concat_tables(tables)
+        table = table.filter(pc.less(table.column("index"), n))
         return table.sort_by([("algorithm", "ascending"), ("index", "ascending")])

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from hexavoid.campaign.store import SET_ASIDE
+from hexavoid.outdir import default_out, writer_lock
 from hexavoid.plots.render import figure_process
 
 __all__ = ["command"]
@@ -40,7 +42,16 @@ __all__ = ["command"]
     metavar="KEY=VALUE",
     help="Override any spec field, e.g. base.duration_s=10 (repeatable).",
 )
-@click.option("--force", is_flag=True, help="Clear a previous campaign in --out and start over.")
+@click.option(
+    "--force",
+    is_flag=True,
+    help="Delete what hexavoid wrote in --out (a campaign folder only) and start over.",
+)
+@click.option(
+    "--repair",
+    is_flag=True,
+    help="Set aside the batch files of --out that fail their check, and fly them again.",
+)
 @click.option(
     "--batch-size",
     type=int,
@@ -51,19 +62,19 @@ __all__ = ["command"]
 @click.option("--no-progress", is_flag=True, help="No progress bar or progress lines.")
 def command(
     spec: str, n: int | None, seed: int | None, workers: int | None, scheduler: str | None,
-    out: Path | None, sets: tuple[str, ...], force: bool, batch_size: int | None,
+    out: Path | None, sets: tuple[str, ...], force: bool, repair: bool, batch_size: int | None,
     no_plots: bool, no_progress: bool,
 ) -> None:  # fmt: skip
     """Run the campaign SPEC (a TOML file or a built-in name: sim3).
 
-    Writes OUT/runs.parquet (one row per scenario and algorithm), OUT/summary.json and
-    OUT/figures/*.png.
+    Writes OUT/runs.parquet (one row per scenario and algorithm), its ledger
+    OUT/batches.jsonl, OUT/summary.json and OUT/figures/*.png.
     """
     from hexavoid.campaign.runner import run_campaign  # here: the other commands start faster
     from hexavoid.campaign.spec import load_campaign_spec
 
     cs = load_campaign_spec(spec, list(sets))
-    out = out or Path("runs") / cs.name
+    out = out or default_out(cs.name)
     with ExitStack() as stack:
         # matplotlib is imported in a process of its own while the campaign runs
         plot_campaign = (
@@ -71,10 +82,14 @@ def command(
             if no_plots
             else stack.enter_context(figure_process("hexavoid.plots.campaign", "plot_campaign"))
         )
+        stack.enter_context(writer_lock(out, "campaign"))  # the figures too: after the fork
         summary = run_campaign(
             cs, n=n, seed=seed, workers=workers, scheduler=scheduler, out=out, force=force,
-            progress=not no_progress, batch_size=batch_size,
+            progress=not no_progress, batch_size=batch_size, repair=repair,
         )  # fmt: skip
+        for aside in summary["set_aside"]:
+            click.echo(f"hexavoid: note: set aside {aside['file']} in {out / SET_ASIDE} "
+                       f"({aside['reason']})", err=True)  # fmt: skip
         if plot_campaign:
             plot_campaign(out)
     click.echo(json.dumps({k: summary[k] for k in (

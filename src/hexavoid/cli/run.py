@@ -8,9 +8,10 @@ from pathlib import Path
 
 import click
 
+from hexavoid.outdir import check_run_folder, default_out, writer_lock
 from hexavoid.plots.render import figure_process
 from hexavoid.sim.loop import simulate
-from hexavoid.sim.output import prepare_out_dir, write_run
+from hexavoid.sim.output import write_run
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
 
@@ -24,7 +25,7 @@ __all__ = ["command"]
     "out",
     type=click.Path(path_type=Path),
     default=None,
-    help="Output folder [default: runs/<scenario name>].",
+    help="Output folder [default: runs/<scenario name, made one safe folder name>].",
 )
 @click.option(
     "--set",
@@ -37,7 +38,7 @@ __all__ = ["command"]
 def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bool) -> None:
     """Run SCENARIO (a TOML file or a built-in name: sim1, sim2)."""
     sc = load_scenario(scenario, list(sets))
-    out = prepare_out_dir(out or Path("runs") / sc.name)
+    out = out or default_out(sc.name)
     with ExitStack() as stack:
         # matplotlib is imported in a process of its own while the code loads and the run runs
         plot_run = (
@@ -45,6 +46,8 @@ def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bo
             if no_plots
             else stack.enter_context(figure_process("hexavoid.plots.run", "plot_run"))
         )
+        stack.enter_context(writer_lock(out, "run"))
+        check_run_folder(out)
         warm_up()  # compiled code loaded (or compiled, said on stderr) before the run
         result = simulate(sc)
         if result.message:

@@ -13,7 +13,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from matplotlib.collections import LineCollection
 
-from hexavoid.campaign.store import CampaignStore
+from hexavoid.campaign.store import FIGURES, CampaignStore
 from hexavoid.errors import UserError
 from hexavoid.plots.render import render
 from hexavoid.plots.style import (
@@ -105,7 +105,7 @@ def plot_campaign(out: Path) -> list[Path]:
         raise UserError(f"{out}: no readable summary.json ({err})") from None
     fig_dir = out / "figures"
     jobs = [
-        (partial(_separation_vs_time, store, n), fig_dir / "separation_all.png"),
-        (partial(_min_separation, store, n), fig_dir / "min_separation.png"),
+        (partial(_separation_vs_time, store, n), fig_dir / FIGURES[0]),
+        (partial(_min_separation, store, n), fig_dir / FIGURES[1]),
     ]
     return render(jobs, costs=[2.5, 1.0])  # drawing times relative to each other, on sim3
