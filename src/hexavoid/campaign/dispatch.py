@@ -136,16 +136,21 @@ def _failed_table(spec: CampaignSpec, index: int) -> pa.Table:
 
 def execute(
     spec: CampaignSpec, seed: int, missing: np.ndarray, store: CampaignStore,
-    backend: Backend, batch_size: int | None, progress: Progress,
+    backend: Backend, batch_size: int | None, progress: Progress, fly: Any = _run_batch,
 ) -> None:  # fmt: skip
-    """Fly the scenarios ``missing`` (sorted indices) and store each batch as it finishes."""
+    """Fly the scenarios ``missing`` (sorted indices) and store each batch as it finishes.
+    ``fly(spec, seed, indices)`` makes a batch's table in a worker (``run_batch``)."""
     cost_s = math.inf  # estimated seconds per scenario on one worker; first batches are 1
     pos = 0
     pending: dict[Future[pa.Table], tuple[list[int], bool]] = {}  # chunk, flown alone
     suspects: deque[list[int]] = deque()
 
     def submit(chunk: list[int], alone: bool) -> None:
-        pending[backend.executor.submit(_run_batch, spec, seed, chunk)] = (chunk, alone)
+        try:
+            pending[backend.executor.submit(fly, spec, seed, chunk)] = (chunk, alone)
+        except BrokenProcessPool:  # it broke before this batch reached it
+            suspects.appendleft(chunk) if alone else suspects.append(chunk)
+            raise
 
     def store_table(table: pa.Table, count: int) -> None:
         nonlocal cost_s
@@ -164,20 +169,22 @@ def execute(
 
     try:
         while pos < missing.size or pending or suspects:
-            if suspects:
-                if not pending:
-                    submit(suspects.popleft(), alone=True)
-            while not suspects and pos < missing.size and len(pending) < 2 * backend.slots:
-                if batch_size:
-                    size = batch_size
-                else:  # ~TARGET_BATCH_S each, but enough batches left for every slot
-                    share = math.ceil((missing.size - pos) / backend.slots)
-                    size = max(1, min(math.ceil(TARGET_BATCH_S / cost_s), share))
-                chunk = missing[pos : pos + size].tolist()
-                submit(chunk, alone=False)
-                pos += len(chunk)
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             broke = False
+            try:
+                if suspects and not pending:
+                    submit(suspects.popleft(), alone=True)
+                while not suspects and pos < missing.size and len(pending) < 2 * backend.slots:
+                    if batch_size:
+                        size = batch_size
+                    else:  # ~TARGET_BATCH_S each, but enough batches left for every slot
+                        share = math.ceil((missing.size - pos) / backend.slots)
+                        size = max(1, min(math.ceil(TARGET_BATCH_S / cost_s), share))
+                    chunk = missing[pos : pos + size].tolist()
+                    pos += len(chunk)
+                    submit(chunk, alone=False)
+            except BrokenProcessPool:
+                broke = True
+            finished = set() if broke else wait(pending, return_when=FIRST_COMPLETED)[0]
             for fut in finished:
                 chunk, alone = pending.pop(fut)
                 try:

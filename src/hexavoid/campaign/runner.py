@@ -65,6 +65,7 @@ def run_campaign(
                                    restart_other_code=restart_other_code)  # fmt: skip
         missing = np.setdiff1d(np.arange(n), store.done_indices())
         n_resumed = n - int(missing.size)
+        slots = 0
         if missing.size:
             backend = (
                 dask_backend(scheduler)
@@ -72,12 +73,14 @@ def run_campaign(
                 else local_backend(min(workers or usable_cores(), int(missing.size)))
             )
             with backend as b, Progress(spec.name, n, n_resumed, enabled=progress) as bar:
+                slots = b.slots
                 execute(spec, seed, missing, store, b, batch_size, bar)
         from hexavoid.campaign.summary import SUMMARY_COLUMNS, summarise  # not on the start's path
 
         table = store.read(SUMMARY_COLUMNS, n)
         summary = summarise(table, spec, seed=seed, n=n, wall_time_s=time.perf_counter() - wall0,
                             n_resumed=n_resumed)  # fmt: skip
+        summary["workers"] = slots  # parallel slots that flew this call's scenarios
         summary["set_aside"] = [{"file": p.name, "reason": p.reason} for p in store.set_aside]
         store.write_json("summary.json", summary)
     return summary
