@@ -17,7 +17,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pyarrow.dataset as ds
-import pyarrow.parquet as pq
 import pytest
 
 from hexavoid.cli import main
