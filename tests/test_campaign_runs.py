@@ -111,16 +111,16 @@ def test_rows_of_other_code_are_not_resumed(spec, tmp_path):
 
 
 def test_runs_that_raise_are_recorded_and_the_campaign_goes_on(tmp_path):
-    # a duration of 1e12 s cannot be allocated: every simulation raises MemoryError at once
-    spec = load_campaign_spec("sim3", ["base.duration_s=1e12", 'algorithms=["none"]'])
+    # v_avg = 1e-300 m/s: eq 26's t_go = l_p / v_avg overflows eq 27's t_go^2 in every draw
+    spec = load_campaign_spec("sim3", ["draw.avg_speed_mps=1e-300", 'algorithms=["none"]'])
     s = run_campaign(spec, n=4, seed=SEED, workers=1, out=tmp_path, progress=False)
     table = ds.dataset(tmp_path / "runs.parquet", format="parquet").to_table()
     errors = table.column("error").to_pylist()
-    assert len(errors) == 4 and all(e.startswith("MemoryError: Unable to allocate") for e in errors)
+    assert len(errors) == 4 and all(e.startswith("OverflowError: ") for e in errors)
     assert s["n_scenarios"] == 4 and s["n_failed"] == 4 and s["n_completed"] == 0
     assert s["collision_free_rate"] is None and s["collision_free_rate_ci95"] is None
     assert [f["index"] for f in s["failures"]] == [0, 1, 2, 3]
-    assert table.column("l_p_m").null_count == 0  # the draws are kept with the error
+    assert table.column("l_p_m").null_count == 4  # nothing was drawn
 
 
 def test_sigkill_then_resume_gives_the_uninterrupted_rows(spec, reference, tmp_path):

@@ -256,13 +256,32 @@ def silent_peer() -> Iterator[str]:
     server.close()
 
 
-def test_a_scheduler_that_never_answers_is_exit_2(silent_peer, tmp_path):  # type: ignore[no-untyped-def]
-    args = ["campaign", "sim3", "--n", "2", "--scheduler", silent_peer, "--out",
+@pytest.fixture
+def babbling_peer() -> Iterator[str]:
+    """A TCP server that answers every connection with a line of HTTP and hangs up."""
+    server = socket.create_server(("127.0.0.1", 0))
+
+    def serve() -> None:
+        while True:
+            conn = server.accept()[0]
+            conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 64)
+            conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+
+
+@pytest.mark.parametrize(("peer", "needle"), [("silent_peer", "no answer within"),
+                                              ("babbling_peer", "")])  # fmt: skip
+def test_a_scheduler_that_never_answers_or_babbles_is_exit_2(request, tmp_path, peer, needle):  # type: ignore[no-untyped-def]
+    address = request.getfixturevalue(peer)
+    args = ["campaign", "sim3", "--n", "2", "--scheduler", address, "--out",
             str(tmp_path / "c"), *QUIET]  # fmt: skip
     done = subprocess.run(_subprocess(args), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2, done.stderr
-    assert f"--scheduler {silent_peer}: no answer within" in done.stderr
-    assert done.stderr.count("\n") == 1
+    assert f"--scheduler {address}: {needle}" in done.stderr
+    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
 
 
 def test_workers_are_bounded_and_never_outnumber_the_scenarios(capsys, tmp_path):  # type: ignore[no-untyped-def]
