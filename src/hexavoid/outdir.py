@@ -35,7 +35,6 @@ __all__ = [
     "writer_lock",
     "writer_id",
     "folder_kind",
-    "entries",
     "refuse_links",
     "check_run_folder",
 ]
@@ -44,7 +43,7 @@ LOCK_NAME = ".hexavoid.lock"
 MAX_COMPONENT_CHARS = 100  # longer names are cut to this many characters
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
 _writer_ids: dict[int, str] = {}  # pid -> its identity (a forked child has its own)
-_held: dict[tuple[int, int], int] = {}  # (device, inode) of a lock file -> depth held here
+_held: set[tuple[int, int]] = set()  # (device, inode) of the lock files this process holds
 
 
 def safe_component(name: str) -> str:
@@ -82,35 +81,34 @@ def writer_lock(out: Path, what: str) -> Iterator[Path]:
         raise UserError(f"--out {out}: cannot create {LOCK_NAME} ({err.strerror or err})") from None
     st = os.fstat(fd)
     key = (st.st_dev, st.st_ino)
-    if key in _held:  # this process holds it already
+    if key in _held:  # this process holds it already, in an enclosing block
         os.close(fd)
-        _held[key] += 1
-        try:
-            yield out
-        finally:
-            _held[key] -= 1
+        yield out
         return
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
+    except BlockingIOError:
         holder = os.pread(fd, 300, 0).decode("utf-8", "replace").strip() or "another process"
         os.close(fd)
         raise UserError(
             f"--out {out} is in use by {holder}; wait for it to end or use another --out"
         ) from None
+    except OSError as err:  # a file system without locks
+        os.close(fd)
+        raise UserError(f"--out {out}: cannot lock {LOCK_NAME} ({err.strerror or err})") from None
     since = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     os.ftruncate(fd, 0)
     os.pwrite(fd, f"hexavoid {what} (pid {os.getpid()} on {socket.gethostname()}, since "
                   f"{since})\n".encode(), 0)  # fmt: skip
-    _held[key] = 1
+    _held.add(key)
     try:
         yield out
     finally:
-        del _held[key]
+        _held.discard(key)
         os.close(fd)  # releases the lock
 
 
-def entries(out: Path) -> list[str]:
+def _entries(out: Path) -> list[str]:
     """The names in ``out`` but the lock file (none when ``out`` does not exist)."""
     try:
         return sorted(name for name in os.listdir(out) if name != LOCK_NAME)
@@ -125,7 +123,7 @@ def folder_kind(out: Path) -> Literal["campaign", "run", "empty", "other"]:
         return "campaign"
     if os.path.lexists(out / "trace.parquet"):
         return "run"
-    return "other" if entries(out) else "empty"
+    return "other" if _entries(out) else "empty"
 
 
 def refuse_links(out: Path, names: Iterable[str]) -> None:
