@@ -9,20 +9,67 @@ both paths agree.
 Compiled code uses numpy's error model: a division by zero gives inf or NaN, as in numpy,
 instead of raising, so that the hot loops carry no zero test before every division; the
 loop's divergence check catches any non-finite state.
+
+numba caches where it can write: ``NUMBA_CACHE_DIR``, else the package's ``__pycache__``
+folders, else the user's cache folder (``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``), each
+tried by writing a file there; where none can be written it refuses to decorate at all
+(RuntimeError, "no locator available"). Then, before anything is decorated, this module
+points ``NUMBA_CACHE_DIR`` at a fresh temporary folder, for this process and the processes
+it starts, removed when it exits, and says so once on stderr.
 """
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
 import sys
+import tempfile
 from collections.abc import Callable
 from typing import Literal, TypeVar
 
 import numba
 import numpy as np
 
+from hexavoid.errors import UserError
+
 __all__ = ["njit", "njit_inline", "jit_enabled", "copy_into", "fill_nan", "load_numba_target"]
 
 F = TypeVar("F", bound=Callable[..., object])
+TEMPORARY_CACHE_NOTE = (
+    "hexavoid: note: no numba cache folder can be written; compiled code is cached in {path} "
+    "for this command only (set NUMBA_CACHE_DIR to keep it)"
+)
+
+
+def _probe() -> None:
+    """Decorated with ``cache=True`` only to learn whether numba finds a cache folder."""
+
+
+def _remove(path: str, owner: int) -> None:
+    if os.getpid() == owner:  # not in a forked child that exits through atexit
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def _ensure_cache_folder() -> None:
+    """A temporary ``NUMBA_CACHE_DIR`` when numba can write no cache folder (module doc)."""
+    try:
+        numba.njit(cache=True)(_probe)
+    except RuntimeError as err:
+        if "no locator available" not in str(err):
+            raise
+        try:
+            path = tempfile.mkdtemp(prefix="hexavoid-numba-")
+        except OSError as tmp_err:
+            raise UserError(f"no numba cache folder can be written, nor a temporary one "
+                            f"({tmp_err.strerror or tmp_err}): set NUMBA_CACHE_DIR to a "
+                            f"writable folder") from None  # fmt: skip
+        numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"] = path  # type: ignore[attr-defined]
+        atexit.register(_remove, path, os.getpid())
+        print(TEMPORARY_CACHE_NOTE.format(path=path), file=sys.stderr)
+
+
+_ensure_cache_folder()
 
 
 def njit(fn: F) -> F:

@@ -25,10 +25,10 @@ from pathlib import Path
 from typing import Literal
 
 from hexavoid.errors import UserError
-from hexavoid.sim.output import prepare_out_dir
 
 __all__ = [
     "LOCK_NAME",
+    "prepare_out_dir",
     "MAX_COMPONENT_CHARS",
     "safe_component",
     "default_out",
@@ -55,6 +55,18 @@ def safe_component(name: str) -> str:
     if safe.startswith("."):
         safe = "_" + safe[1:]
     return safe or "unnamed"
+
+
+def prepare_out_dir(path: Path) -> Path:
+    """Create ``path`` (and parents); a folder that cannot be written is a user error."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".hexavoid-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise UserError(f"--out {path}: cannot write there ({err.strerror or err})") from None
+    return path
 
 
 def default_out(name: str) -> Path:

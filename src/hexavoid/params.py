@@ -12,7 +12,9 @@ from pydantic import Field, field_validator
 
 from hexavoid.validation import Model, PositiveFloat, Vec3, Vec9
 
-__all__ = ["VehicleParams", "ControllerParams", "LidarParams", "EstimatorParams"]
+__all__ = ["VehicleParams", "ControllerParams", "LidarParams", "EstimatorParams", "MAX_DELAY_STEPS"]
+
+MAX_DELAY_STEPS = 1_000_000  # the filter's delay, in LiDAR frames (the paper's: 5)
 
 
 class VehicleParams(Model):
@@ -24,6 +26,13 @@ class VehicleParams(Model):
     thrust_coeff_Ns2: PositiveFloat = 1.1e-1  # k_f  [N s^2] per (rad/s)^2
     drag_coeff_Nms2: PositiveFloat = 5.2e-2  # k_tau [N m s^2]
     gravity_mps2: PositiveFloat = 9.8
+
+    @field_validator("inertia_kgm2")
+    @classmethod
+    def _inertia_positive(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if min(v) <= 0.0:
+            raise ValueError(f"moments of inertia must be > 0, got {min(v)!r}")
+        return v
 
 
 class ControllerParams(Model):
@@ -59,7 +68,8 @@ class EstimatorParams(Model):
     p0_diag: Vec9 = (0.0,) * 9
     q_diag: Vec9 = (1e-8, 1e-4, 1.0, 1e-8, 1e-4, 1.0, 1e-8, 1e-4, 1.0)
     r_diag_m2: Vec3 = (1e-8, 1e-8, 1e-8)
-    delay_steps: int = Field(default=5, ge=0)  # LiDAR steps before guidance uses the filter
+    # LiDAR steps before guidance uses the filter
+    delay_steps: int = Field(default=5, ge=0, le=MAX_DELAY_STEPS)
     # OPEN-POINTS 12: the paper's Fig. 8 shows the estimate still zero at first detection.
     update_on_first_detection: bool = False
     # OPEN-POINTS 18: "zero" is Table 1's x0; "first_measurement" starts at the first centre.

@@ -16,18 +16,16 @@ import numpy as np
 
 from hexavoid.campaign.dispatch import dask_backend, execute, local_backend
 from hexavoid.campaign.progress import Progress
-from hexavoid.campaign.spec import CampaignSpec, load_campaign_spec
+from hexavoid.campaign.spec import MAX_SCENARIOS, MAX_SEED, CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.errors import UserError
 from hexavoid.forking import usable_cores
 from hexavoid.outdir import writer_lock
 
-__all__ = ["run_campaign", "MAX_WORKERS_PER_CORE", "MAX_SCENARIOS", "MAX_BATCH_SIZE", "MAX_SEED"]
+__all__ = ["run_campaign", "MAX_WORKERS_PER_CORE", "MAX_BATCH_SIZE"]
 
 MAX_WORKERS_PER_CORE = 4  # --workers above this many per usable core is refused
-MAX_SCENARIOS = 10**8  # --n
-MAX_BATCH_SIZE = 10**6  # --batch-size
-MAX_SEED = 2**63 - 1  # --seed
+MAX_BATCH_SIZE = 10**6  # --batch-size (--n and --seed: the spec's ranges)
 
 
 def run_campaign(

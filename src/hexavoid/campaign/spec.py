@@ -3,8 +3,9 @@
 A campaign is a base scenario (the ``[base]`` table, with the same keys as a scenario file but
 no ``[[obstacles]]``: the obstacle is drawn), the distributions of eqs 26-29 (``[draw]``), the
 algorithms to compare on the same encounters, the default size and seed. Like scenario files,
-specs are data: unknown keys, wrong types, NaN and infinities are refused with a one-line
-:class:`ScenarioError` naming the field.
+specs are data: unknown keys, wrong types, NaN and infinities, and a campaign whose largest
+drawn obstacle would take a run beyond the limits of :mod:`hexavoid.sim.budget`, are refused
+with a one-line :class:`ScenarioError` naming the field.
 """
 
 from __future__ import annotations
@@ -16,12 +17,16 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, Strict, model_validator
 
 from hexavoid.guidance.options import Algorithm
-from hexavoid.sim.scenario import Scenario, load_model
-from hexavoid.validation import Model, NonNegFloat, PositiveFloat, whole_steps
+from hexavoid.sim.budget import check_drawn_obstacle
+from hexavoid.sim.scenario import DEFAULT_POINT_SPACING_M, Scenario, load_model
+from hexavoid.validation import Model, Name, NonNegFloat, PositiveFloat, whole_steps
 
-__all__ = ["Uniform", "DrawSpec", "CampaignSpec", "load_campaign_spec", "CAMPAIGN_BUILTINS"]
+__all__ = ["Uniform", "DrawSpec", "CampaignSpec", "load_campaign_spec", "CAMPAIGN_BUILTINS",
+           "MAX_SCENARIOS", "MAX_SEED"]  # fmt: skip
 
 CAMPAIGN_BUILTINS = ("sim3",)
+MAX_SCENARIOS = 10**8  # n_scenarios (the paper's: 500)
+MAX_SEED = 2**63 - 1  # seed, from 0
 
 
 class Uniform(Model):
@@ -71,9 +76,9 @@ class DrawSpec(Model):
 class CampaignSpec(Model):
     """A whole campaign file. ``algorithms[0]`` is the primary one of the summary."""
 
-    name: str = "campaign"
-    n_scenarios: int = Field(default=500, ge=1)  # default of --n
-    seed: int = Field(default=0, ge=0)  # default of --seed
+    name: Name = "campaign"
+    n_scenarios: int = Field(default=500, ge=1, le=MAX_SCENARIOS)  # default of --n
+    seed: int = Field(default=0, ge=0, le=MAX_SEED)  # default of --seed
     algorithms: list[Annotated[Algorithm, Strict(False)]] = Field(
         default=[Algorithm.PROPOSED], min_length=1
     )
@@ -103,6 +108,8 @@ class CampaignSpec(Model):
         if math.dist(start, goal) == 0.0:
             raise ValueError(f"base.uav.goal_ned_m: must differ from the start {start}")
         self.series_stride  # noqa: B018 - raises ValueError when the periods do not nest
+        # the drawn obstacle has the default point spacing
+        check_drawn_obstacle(self.base, self.draw.radius_m.high, DEFAULT_POINT_SPACING_M)
         return self
 
     @property

@@ -149,7 +149,7 @@ class CampaignStore:
         same = held is not None and {**held, "code": None, "format": None} == {
             **manifest, "code": None, "format": None}  # fmt: skip
         other_code = same and held != manifest
-        if force or (other_code and restart_other_code):
+        if (force and kind == "campaign") or (other_code and restart_other_code):
             store._clear()
             held = None
         elif held is not None and held != manifest:
@@ -251,13 +251,9 @@ class CampaignStore:
                 folder.rmdir()
 
     def write_json(self, name: str, data: dict[str, Any]) -> Path:
-        """Write ``out/name`` atomically; a full disk or lost folder is a user error."""
-        path = self.out / name
-        try:
-            write_json(path, data)
-        except OSError as err:
-            raise UserError(f"{path}: cannot write ({err.strerror or err})") from None
-        return path
+        """Write ``out/name`` (:func:`hexavoid.sim.output.write_json`)."""
+        write_json(self.out / name, data)
+        return self.out / name
 
     def done_indices(self) -> np.ndarray:
         """Sorted indices of the scenarios whose rows are stored."""

@@ -1,7 +1,8 @@
 """The ``hexavoid`` command line: ``run``, ``campaign``, ``paper``, ``bench``.
 
 Exit codes: 0 when the work ran (a collision is a result, not an error); 2 with one line on
-stderr for a user's mistake (never a traceback); 1 for an internal error.
+stderr for a user's mistake (never a traceback, at most :data:`MAX_ERROR_CHARS` characters);
+1 for an internal error.
 """
 
 from __future__ import annotations
@@ -12,9 +13,11 @@ import sys
 
 import click
 
-from hexavoid.errors import UserError
+from hexavoid.errors import UserError, elide
 
-__all__ = ["main", "cli", "entry"]
+__all__ = ["main", "cli", "entry", "MAX_ERROR_CHARS"]
+
+MAX_ERROR_CHARS = 300  # of the error line; a longer one keeps its start, which names the field
 
 
 _COMMANDS = ("run", "campaign", "paper", "bench")  # each a module of this package
@@ -50,12 +53,18 @@ def main(argv: list[str] | None = None) -> int:
         click.echo("hexavoid: interrupted", err=True)
         return 130
     except click.UsageError as err:
-        click.echo(f"hexavoid: error: {err.format_message()}".replace("\n", " "), err=True)
+        _error(err.format_message())
         return 2
     except UserError as err:
-        click.echo(f"hexavoid: error: {err}".replace("\n", " "), err=True)
+        _error(str(err))
         return 2
     return 0
+
+
+def _error(message: str) -> None:
+    """The one line on stderr of a user's mistake."""
+    line = " ".join(f"hexavoid: error: {message}".splitlines())
+    click.echo(elide(line, MAX_ERROR_CHARS - 50, 49), err=True)
 
 
 def entry() -> None:

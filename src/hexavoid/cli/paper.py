@@ -7,6 +7,9 @@ from pathlib import Path
 
 import click
 
+from hexavoid.campaign.spec import MAX_SCENARIOS, load_campaign_spec
+from hexavoid.forking import usable_cores
+from hexavoid.outdir import check_run_folder, writer_lock
 from hexavoid.report import (
     ablation_section,
     filter_section,
@@ -17,7 +20,7 @@ from hexavoid.report import (
 )
 from hexavoid.report.sensitivity import sensitivity, sensitivity_section
 from hexavoid.sim.loop import simulate
-from hexavoid.sim.output import prepare_out_dir, write_run
+from hexavoid.sim.output import write_run
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
@@ -70,12 +73,13 @@ SENSITIVITY: tuple[tuple[str, tuple[str, ...]], ...] = (
 
 def _run(name: str, sets: tuple[str, ...], out: Path, plots: bool) -> SimResult:
     result = simulate(load_scenario(name, list(sets)))
-    prepare_out_dir(out)
-    write_run(result, out)
-    if plots:
-        from hexavoid.plots.run import plot_run
+    with writer_lock(out, "run"):
+        check_run_folder(out)
+        write_run(result, out)
+        if plots:
+            from hexavoid.plots.run import plot_run
 
-        plot_run(result, out / "figures")
+            plot_run(result, out / "figures")
     click.echo(f"  {out.name}: min separation {result.summary['min_separation_m']} m, "
                f"{result.summary['exit_status']}", err=True)  # fmt: skip
     return result
@@ -93,7 +97,7 @@ def _run(name: str, sets: tuple[str, ...], out: Path, plots: bool) -> SimResult:
 @click.option(
     "--n",
     "n",
-    type=int,
+    type=click.IntRange(0, MAX_SCENARIOS),
     default=500,
     show_default=True,
     help="Monte Carlo cases for Simulation III (0 skips it).",
@@ -102,10 +106,19 @@ def _run(name: str, sets: tuple[str, ...], out: Path, plots: bool) -> SimResult:
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
     """Reproduce the paper's simulations and write OUT/report.md."""
-    if n < 0:
-        raise click.BadParameter(f"must be >= 0, got {n}", param_hint="--n")
-    out = prepare_out_dir(out)
-    plots = not no_plots
+    from hexavoid.campaign.runner import MAX_WORKERS_PER_CORE
+
+    most = MAX_WORKERS_PER_CORE * usable_cores()  # every option is checked before any run
+    if workers is not None and not 1 <= workers <= most:
+        raise click.BadParameter(f"must be from 1 to {most}, got {workers}", param_hint="--workers")
+    with writer_lock(out, "paper"):
+        _paper(out, n, workers, not no_plots)
+
+
+def _paper(out: Path, n: int, workers: int | None, plots: bool) -> None:
+    """The body of ``hexavoid paper``, once its options are checked and ``out`` is held."""
+    from hexavoid.campaign.runner import run_campaign
+
     warm_up()  # compiled code loaded (or compiled, said on stderr) before the runs
     click.echo("Simulation I and II", err=True)
     sim1 = _run("sim1", (), out / "sim1", plots)
@@ -139,9 +152,6 @@ def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
     ]
     campaigns = []
     if n > 0:
-        from hexavoid.campaign.runner import run_campaign
-        from hexavoid.campaign.spec import load_campaign_spec
-
         for label, folder, sets in CAMPAIGNS:
             click.echo(f"Simulation III, {label}: {n} cases", err=True)
             spec = load_campaign_spec("sim3", list(sets))

@@ -15,7 +15,11 @@ from pydantic import Field, model_validator
 
 from hexavoid.validation import Model, PositiveFloat
 
-__all__ = ["Algorithm", "GuidanceParams", "PROFILES", "pack_guidance"]
+__all__ = ["Algorithm", "GuidanceParams", "PROFILES", "pack_guidance", "MAX_CANDIDATES",
+           "MAX_GRID_POINTS"]  # fmt: skip
+
+MAX_CANDIDATES = 10_000  # aiming points on the tangent circle (the paper's profile: 36)
+MAX_GRID_POINTS = 1_000_000  # of the detection and the pruning grids, each (paper: 300, 10)
 
 
 class Algorithm(StrEnum):
@@ -57,7 +61,7 @@ class GuidanceParams(Model):
     detect_step_s: PositiveFloat = 0.1
     prune_horizon_s: float = Field(default=1.0, ge=0.0)
     prune_step_s: PositiveFloat = 0.1
-    n_candidates: int = Field(default=36, ge=2)  # aiming points on the tangent circle (ours)
+    n_candidates: int = Field(default=36, ge=2, le=MAX_CANDIDATES)  # on the tangent circle (ours)
     # "reached the goal" (OPEN-POINTS 23, ours): within this distance and below this speed
     goal_tolerance_m: PositiveFloat = 0.2
     goal_speed_mps: PositiveFloat = 0.2
@@ -82,6 +86,17 @@ class GuidanceParams(Model):
         if isinstance(data, dict) and data.get("profile", "paper") in PROFILES:
             return {**PROFILES[data.get("profile", "paper")], **data}
         return data
+
+    @model_validator(mode="after")
+    def _grids_bounded(self) -> GuidanceParams:
+        """Each frame evaluates the detection and the pruning grids point by point."""
+        for horizon, step in (("detect_horizon_s", "detect_step_s"),
+                              ("prune_horizon_s", "prune_step_s")):  # fmt: skip
+            h, s = getattr(self, horizon), getattr(self, step)
+            if h / s > MAX_GRID_POINTS:
+                raise ValueError(f"{horizon}: {h:g} s is {h / s:.1e} steps of {step} = {s:g} s "
+                                 f"(limit {MAX_GRID_POINTS})")  # fmt: skip
+        return self
 
 
 # Flat float array handed to the compiled guidance kernels, in this index order.

@@ -1,8 +1,9 @@
 """Scenario files: TOML -> a validated, frozen :class:`Scenario` (SI units, NED).
 
 Files are data: parsed by ``tomllib`` and checked field by field, never evaluated. Unknown
-keys, wrong types, wrong vector lengths, NaN and infinities are refused with
-:class:`ScenarioError`, whose message names the field.
+keys, wrong types, wrong vector lengths, NaN and infinities, and a run beyond the limits of
+:mod:`hexavoid.sim.budget` are refused with :class:`ScenarioError`, whose message names the
+field.
 """
 
 from __future__ import annotations
@@ -14,10 +15,18 @@ from typing import Any, TypeVar
 
 from pydantic import Field, ValidationError, model_validator
 
-from hexavoid.errors import UserError
+from hexavoid.errors import UserError, elide
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
-from hexavoid.validation import Model, PositiveFloat, Vec3, format_validation_error, whole_steps
+from hexavoid.sim.budget import check_scenario
+from hexavoid.validation import (
+    Model,
+    Name,
+    PositiveFloat,
+    Vec3,
+    format_validation_error,
+    whole_steps,
+)
 
 __all__ = [
     "Scenario",
@@ -30,9 +39,12 @@ __all__ = [
     "apply_overrides",
     "load_model",
     "BUILTINS",
+    "DEFAULT_POINT_SPACING_M",
 ]
 
 BUILTINS = ("sim1", "sim2")
+DEFAULT_POINT_SPACING_M = 0.1  # of an obstacle's surface points (OPEN-POINTS 8)
+_TOO_DEEP = "arrays or tables nested too deeply"  # tomllib's RecursionError
 M = TypeVar("M", bound=Model)
 
 
@@ -51,11 +63,11 @@ class ObstacleConfig(Model):
     position_ned_m: Vec3
     velocity_ned_mps: Vec3 = (0.0, 0.0, 0.0)
     acceleration_ned_mps2: Vec3 = (0.0, 0.0, 0.0)
-    point_spacing_m: PositiveFloat = 0.1  # OPEN-POINTS 8
+    point_spacing_m: PositiveFloat = DEFAULT_POINT_SPACING_M
 
 
 class Scenario(Model):
-    name: str = "scenario"
+    name: Name = "scenario"
     duration_s: PositiveFloat
     uav: UavConfig = UavConfig()
     obstacles: list[ObstacleConfig] = Field(default_factory=list, max_length=1)
@@ -68,6 +80,11 @@ class Scenario(Model):
     @model_validator(mode="after")
     def _rates_nest(self) -> Scenario:
         self.steps_per_frame  # noqa: B018 - raises ValueError when the rates do not nest
+        return self
+
+    @model_validator(mode="after")
+    def _within_limits(self) -> Scenario:
+        check_scenario(self, DEFAULT_POINT_SPACING_M)  # ValueError beyond a documented limit
         return self
 
     @property
@@ -103,15 +120,22 @@ def parse_toml(source: str | Path, builtins: tuple[str, ...]) -> tuple[dict[str,
         return tomllib.loads(path.read_text(encoding="utf-8")), path.name
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"{path.name}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path.name}: not valid TOML: {_TOO_DEEP}") from None
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(f"{path.name}: cannot be read: {err}") from None
 
 
-def _parse_value(text: str) -> Any:
+def _parse_value(key: str, text: str) -> Any:
+    """The VALUE of ``--set KEY=VALUE`` (see :func:`apply_overrides`)."""
+    if "\n" in text or "\r" in text:
+        raise ScenarioError(f"--set {key}: the value holds a newline")
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text  # a bare word such as `baseline` is a string
+    except RecursionError:
+        raise ScenarioError(f"--set {key}: {_TOO_DEEP}") from None
 
 
 def apply_overrides(raw: dict[str, Any], model: type[Model], sets: list[str]) -> dict[str, Any]:
@@ -122,25 +146,28 @@ def apply_overrides(raw: dict[str, Any], model: type[Model], sets: list[str]) ->
     for item in sets:
         key, sep, text = item.partition("=")
         if not sep or not key.strip():
-            raise ScenarioError(f"--set {item!r}: expected KEY=VALUE")
+            raise ScenarioError(f"--set {elide(repr(item))}: expected KEY=VALUE")
         parts = key.strip().split(".")
+        key = elide(key)
         node: Any = raw
         cls: Any = model
         for depth, part in enumerate(parts):
             last = depth == len(parts) - 1
             if isinstance(node, list):
-                if not part.isdigit() or int(part) >= len(node):
-                    raise ScenarioError(f"--set {key}: no element {part!r}")
+                if not part.isdecimal() or int(part) >= len(node):
+                    raise ScenarioError(f"--set {key}: no element {elide(part)!r}")
                 idx: Any = int(part)
             else:
                 fields = getattr(cls, "model_fields", None)
                 if fields is None or part not in fields:
-                    raise ScenarioError(f"--set {key}: no such field {part!r}")
+                    raise ScenarioError(f"--set {key}: no such field {elide(part)!r}")
+                if not isinstance(node, dict):
+                    raise ScenarioError(f"--set {key}: {'.'.join(parts[:depth])} is not a table")
                 idx = part
                 ann = fields[part].annotation
                 cls = _model_in(ann)
             if last:
-                node[idx] = _parse_value(text)
+                node[idx] = _parse_value(key, text)
             else:
                 if isinstance(node, dict) and idx not in node:
                     node[idx] = {} if cls is not None else node.get(idx)

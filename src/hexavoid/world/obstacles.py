@@ -12,14 +12,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["sphere_surface_points", "Obstacle"]
+__all__ = ["surface_point_count", "sphere_surface_points", "Obstacle"]
+
+
+def surface_point_count(radius_m: float, spacing_m: float) -> float:
+    """Points of :func:`sphere_surface_points`: ``max(4, round(4 pi R^2 / spacing^2))``, or
+    inf when that is past the floats; never raises for positive arguments."""
+    try:
+        area = 4.0 * math.pi * radius_m**2 / spacing_m**2
+    except (OverflowError, ZeroDivisionError):  # a square past or below the floats
+        ratio = radius_m / spacing_m
+        area = 4.0 * math.pi * ratio * ratio
+    return max(4, round(area)) if math.isfinite(area) else math.inf
 
 
 def sphere_surface_points(radius_m: float, spacing_m: float) -> np.ndarray:
     """Points (n, 3) [m] spread evenly over a sphere's surface, about its centre (a new array).
 
-    A Fibonacci lattice with ``n = round(4 pi R^2 / spacing^2)`` points, so neighbours sit
-    about ``spacing_m`` apart. Deterministic: the same arguments give the same cloud.
+    A Fibonacci lattice of :func:`surface_point_count` points, so neighbours sit about
+    ``spacing_m`` apart. Deterministic: the same arguments give the same cloud.
     """
     return _lattice(radius_m, spacing_m).copy()
 
@@ -30,7 +41,7 @@ def _lattice(radius_m: float, spacing_m: float) -> np.ndarray:
     with every algorithm)."""
     if radius_m <= 0 or spacing_m <= 0:
         raise ValueError(f"radius and spacing must be > 0, got {radius_m!r}, {spacing_m!r}")
-    n = max(4, round(4.0 * math.pi * radius_m**2 / spacing_m**2))
+    n = surface_point_count(radius_m, spacing_m)
     i = np.arange(n) + 0.5
     z = 1.0 - 2.0 * i / n
     rho = np.sqrt(1.0 - z * z)
