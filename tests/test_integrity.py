@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -148,13 +149,21 @@ def test_a_damaged_store_is_refused_then_repaired_to_the_clean_rows(
     assert main(_cli(copy)) == 0  # and the repaired folder resumes as a clean one
 
 
-def test_the_summary_is_computed_from_checked_bytes(capsys, copy):  # type: ignore[no-untyped-def]
-    """A batch changed after the store was checked (while the campaign ran) is refused."""
+@pytest.mark.parametrize(
+    ("damage", "needle"),
+    [(_flip_a_byte, "changed while the campaign ran"),
+     (_stray_file, "appeared while the campaign ran")],
+)  # fmt: skip
+def test_the_summary_is_computed_from_checked_bytes(copy, damage, needle):  # type: ignore[no-untyped-def]
+    """A batch changed, or a file added, after the store was checked (while the campaign
+    ran) is refused when the rows are read for the summary or the figures."""
     from hexavoid.campaign.store import CampaignStore
+    from hexavoid.errors import UserError
 
     store = CampaignStore.existing(copy)
-    _flip_a_byte(copy)
-    with pytest.raises(Exception, match="changed while the campaign ran"):
+    assert store.read(["collided"], N).num_rows == 3 * N
+    name = damage(copy)
+    with pytest.raises(UserError, match=f"{re.escape(name)}: {needle}.*--repair"):
         store.read(["collided"], N)
 
 

@@ -191,11 +191,12 @@ class CampaignStore:
             raise UserError(format_validation_error(err, prefix=f"{path}: spec.")) from None
         except (KeyError, TypeError, ValueError) as err:
             raise UserError(f"{path}: not a valid manifest ({err!r})") from None
-        store._check(repair=False)
+        store._check(repair=False, compact=False)
         return store
 
-    def _check(self, repair: bool) -> None:
-        """Load the ledger and check the batch files against it (see the module doc)."""
+    def _check(self, repair: bool, compact: bool = True) -> None:
+        """Load the ledger and check the batch files against it (see the module doc);
+        ``compact``: rewrite the ledger without the records of batches that never landed."""
         records, problems = ledger.read_ledger(self.out / LEDGER)
         good, bad = ledger.check(self.runs_dir, records)
         problems += bad
@@ -206,7 +207,7 @@ class CampaignStore:
             if os.path.lexists(self.runs_dir / problem.name):
                 self._move_aside(problem.name)
         self.set_aside = problems
-        if len(good) != len(records) or problems:  # drop what is set aside or never landed
+        if compact and (len(good) != len(records) or problems):  # set aside, never landed
             ledger.rewrite(self.out / LEDGER, good, writer_id())
         self.records = good
 
@@ -293,13 +294,18 @@ class CampaignStore:
         import pyarrow.parquet as pq
 
         columns = list(dict.fromkeys(["index", "algorithm", *columns]))
+        recorded = {r.file for r in self.records}
+        problems = [Problem(name, "appeared while the campaign ran") for name in
+                    sorted(os.listdir(self.runs_dir)) if not name.startswith(".")
+                    and name not in recorded]  # fmt: skip
         tables = [pa.Table.from_batches([], SCHEMA).select(columns)]
         for record in self.records:
             path = self.runs_dir / record.file
             data = path.read_bytes() if path.is_file() else b""
             if ledger.sha256_of(data) != record.sha256:
-                raise UserError(_problems_line(self.out, [Problem(record.file, "changed while "
-                                "the campaign ran")]) + "; run again with --repair")  # fmt: skip
+                problems.append(Problem(record.file, "changed while the campaign ran"))
+            if problems:
+                raise UserError(f"{_problems_line(self.out, problems)}; run again with --repair")
             tables.append(pq.read_table(pa.BufferReader(data), columns=columns, schema=SCHEMA))
         table = pa.concat_tables(tables)
         table = table.filter(pc.less(table.column("index"), n))
