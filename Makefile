@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= paper-out
 
-.PHONY: paper test lint typecheck unit bench clean clean-jit
+.PHONY: paper test lint typecheck unit bench mutants clean clean-jit
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,13 @@ test: lint typecheck unit
 
 bench: $(VENV)/.installed
 	$(BIN)/hexavoid bench
+
+# The mutation check (tools/mutants.py; not part of test): each mutant of tools/mutants.toml
+# in a temporary copy, compiled cold, under the whole suite. Tens of minutes; e.g.
+# make mutants MUTANTS_ARGS="--only prop-prune-at-t_a --json mutants.json"
+MUTANTS_ARGS ?=
+mutants: $(VENV)/.dev
+	$(BIN)/python tools/mutants.py -j 2 --baseline $(MUTANTS_ARGS)
 
 # numba's on-disk cache does not notice an edit of a compiled function in another module
 clean-jit:
