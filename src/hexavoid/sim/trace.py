@@ -68,6 +68,14 @@ class Trace(Mapping[str, np.ndarray]):
     def __contains__(self, name: object) -> bool:
         return name in TRACE_COLUMNS
 
+    @property
+    def states(self) -> np.ndarray:
+        """The UAV's state (steps, 12) at the start of each step, as the loop recorded it
+        (a read-only view; the state columns are its columns)."""
+        view = self._states.view()
+        view.flags.writeable = False
+        return view
+
     def _column(self, name: str) -> np.ndarray:
         n = self._states.shape[0]
         if name in _STATE:
