@@ -5,11 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from hexavoid.frames import C_bn, euler_rates, wrap_angle
+from hexavoid.frames import C_bn, body_from_ned, dcm, euler_rates, ned_from_body, wrap_angle
 
 # Attitudes away from the 3-2-1 singularity (|theta| < 80 deg; the tilt limit is 20 deg).
 phis = st.floats(-math.pi, math.pi)
@@ -48,6 +49,62 @@ def test_C_bn_known_cases() -> None:
     # right wing down 30 deg: "down" gains a +y_body (right) component sin(phi)
     ph = math.radians(30.0)
     np.testing.assert_allclose(C_bn(ph, 0.0, 0.0) @ down, [0.0, math.sin(ph), math.cos(ph)])
+
+
+def _eq4(phi: float, theta: float, psi: float) -> np.ndarray:
+    """C_b/n of eq 4, typed entry by entry from the paper."""
+    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                              math.cos(psi), math.sin(psi))  # fmt: skip
+    return np.array([
+        [ct * cp, ct * sp, -st],
+        [-cf * sp + sf * st * cp, cf * cp + sf * st * sp, sf * ct],
+        [sf * sp + cf * st * cp, -sf * cp + cf * st * sp, cf * ct],
+    ])  # fmt: skip
+
+
+def _321(phi: float, theta: float, psi: float) -> np.ndarray:
+    """The same rotation composed of its three axis rotations (3-2-1: yaw, then pitch, then
+    roll), each the frame rotation [[1, 0, 0], [0, c, s], [0, -s, c]] about its own axis."""
+
+    def about(axis: int, a: float) -> np.ndarray:
+        i, j = [k for k in range(3) if k != axis]
+        R = np.eye(3)
+        R[i, i] = R[j, j] = math.cos(a)
+        R[i, j], R[j, i] = math.sin(a), -math.sin(a)
+        return R
+
+    # about y the cyclic order (z, x) puts +sin below the diagonal: hence -theta
+    return about(0, phi) @ about(1, -theta) @ about(2, psi)
+
+
+@settings(max_examples=100, deadline=None)
+@given(phis, thetas, psis, *(st.floats(-100.0, 100.0),) * 3)
+def test_ned_from_body_is_the_transpose_of_eq_4(phi, theta, psi, x, y, z) -> None:
+    C = _eq4(phi, theta, psi)
+    np.testing.assert_allclose(C, _321(phi, theta, psi), atol=1e-15)
+    c = dcm(phi, theta, psi)
+    v_ned = np.array(ned_from_body(c, x, y, z))
+    # body -> NED is C_b/n^T (eq 1); entries ~1e2 with a few roundings each: 1e-12 absolute
+    np.testing.assert_allclose(v_ned, C.T @ np.array([x, y, z]), rtol=0.0, atol=1e-12)
+    assert np.linalg.norm(v_ned) == pytest.approx(math.sqrt(x * x + y * y + z * z), abs=1e-12)
+    np.testing.assert_allclose(body_from_ned(c, *v_ned), [x, y, z], rtol=0.0, atol=1e-12)
+
+
+def test_ned_from_body_known_axes() -> None:
+    def ned(euler_deg: tuple[float, float, float], body: tuple[float, float, float]):
+        return ned_from_body(dcm(*np.radians(euler_deg)), *body)
+
+    s30, c30 = math.sin(math.radians(30.0)), math.cos(math.radians(30.0))
+    np.testing.assert_allclose(ned((0, 0, 0), (1, 2, 3)), [1, 2, 3], atol=1e-15)  # level north
+    np.testing.assert_allclose(ned((0, 0, 90), (1, 0, 0)), [0, 1, 0], atol=1e-15)  # nose east
+    np.testing.assert_allclose(ned((0, 0, 90), (0, 1, 0)), [-1, 0, 0], atol=1e-15)  # right: S
+    np.testing.assert_allclose(ned((0, 0, 180), (1, 0, 0)), [-1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(ned((0, 30, 0), (1, 0, 0)), [c30, 0, -s30], atol=1e-15)  # nose up
+    np.testing.assert_allclose(ned((90, 0, 0), (0, 1, 0)), [0, 0, 1], atol=1e-15)  # wing down
+    # right wing down 30 deg: the body's z (down) leans west, so the thrust (-z_b) leans east
+    np.testing.assert_allclose(ned((30, 0, 0), (0, 0, 1)), [0, -s30, c30], atol=1e-15)
+    # nose east and up 30 deg: forward is east and up
+    np.testing.assert_allclose(ned((0, 30, 90), (1, 0, 0)), [0, c30, -s30], atol=1e-15)
 
 
 @settings(max_examples=100, deadline=None)

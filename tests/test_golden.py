@@ -1,9 +1,17 @@
-"""Golden summaries of the paper scenarios: any change of behaviour shows up here.
+"""Golden summaries of the paper scenarios, each flown by every algorithm: any change of
+behaviour shows up here.
 
-After an intended change, regenerate with ``HEXAVOID_UPDATE_GOLDEN=1 pytest tests/test_golden.py``
-and explain the change in the commit message. Simulation I's outcome depends on rounding (its
-modes chatter; the report's "How precise is one run's number?"): evaluating the same algebra in
-another order, or on another libm, changes its golden, not only a change of the method.
+When to regenerate: only after an intended change of behaviour (a rule, a default, a
+constant), once the new numbers are understood, and with the change and why each golden moved
+explained in the commit message. Never to make a failing test pass without knowing why it
+fails: a golden that moves unexpectedly is a change of behaviour to find first. Regenerate
+only the cases the change explains, e.g. ``HEXAVOID_UPDATE_GOLDEN=1 pytest
+tests/test_golden.py -k sim2-baseline`` (the variable rewrites every case that runs), and
+check with ``git diff tests/data`` that nothing else moved. A new case is added the same way.
+
+Simulation I's outcome depends on rounding (its modes chatter; the report's "How precise is one
+run's number?"): evaluating the same algebra in another order, or on another libm, changes its
+golden, not only a change of the method.
 """
 
 from __future__ import annotations
@@ -20,6 +28,8 @@ from hexavoid.sim.scenario import load_scenario
 DATA = Path(__file__).parent / "data" / "golden"
 CASES = {
     "sim1": ("sim1", []),
+    "sim1-baseline": ("sim1", ["guidance.algorithm=baseline"]),
+    "sim1-none": ("sim1", ["guidance.algorithm=none"]),
     "sim2-proposed": ("sim2", []),
     "sim2-baseline": ("sim2", ["guidance.algorithm=baseline"]),
     "sim2-none": ("sim2", ["guidance.algorithm=none"]),

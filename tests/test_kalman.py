@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.linalg import expm
 from scipy.stats import chi2
 
 from hexavoid.estimation.kalman import (
@@ -36,6 +37,35 @@ def acceleration(x: np.ndarray) -> np.ndarray:
 H = measurement_matrix()
 
 
+def _continuous_model_F(dt: float) -> np.ndarray:
+    """The exact transition of constant acceleration, by integrating its continuous model
+    x_dot = A x (per axis: position' = velocity, velocity' = acceleration, acceleration' = 0)
+    over dt: F = expm(A dt). Built without :func:`transition_matrix`, as the truth's model."""
+    A = np.zeros((9, 9))
+    for a in range(0, 9, 3):
+        A[a, a + 1] = A[a + 1, a + 2] = 1.0
+    return expm(A * dt)
+
+
+def _eq20_as_printed(dt: float) -> np.ndarray:
+    """Eq 20 as the paper prints it: ones on the diagonal, dt on the first superdiagonal of
+    each axis block, nothing else (no dt^2 / 2)."""
+    F = np.eye(9)
+    for a in range(0, 9, 3):
+        F[a, a + 1] = F[a + 1, a + 2] = dt
+    return F
+
+
+@pytest.mark.parametrize("dt", [0.1, 0.05, 1.0])
+def test_transition_matrix_is_the_integrated_model_or_eq_20_as_printed(dt: float) -> None:
+    # expm of the nilpotent A is I + A dt + A^2 dt^2 / 2 to rounding
+    np.testing.assert_allclose(transition_matrix(dt, exact=True), _continuous_model_F(dt),
+                               rtol=0.0, atol=1e-15)  # fmt: skip
+    np.testing.assert_array_equal(transition_matrix(dt, exact=False), _eq20_as_printed(dt))
+    block = transition_matrix(dt, exact=True)[3:6, 3:6]  # the y axis, entry by entry
+    np.testing.assert_array_equal(block, [[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0, 0, 1]])
+
+
 def _wiener_q(dt: float, q: float) -> np.ndarray:
     """Discrete Q of a continuous white-noise jerk of intensity q [m^2/s^5], per axis."""
     blk = q * np.array(
@@ -58,7 +88,8 @@ def _monte_carlo(Q: np.ndarray, R: np.ndarray, exact_filter: bool, seed: int):
     """NEES (runs, steps) and NIS (runs, steps) of the filter on exact constant-acceleration
     truth driven by white noise of covariance Q, seen through white noise of covariance R."""
     rng = np.random.default_rng(seed)
-    F_true, F_filt = transition_matrix(DT, exact=True), transition_matrix(DT, exact=exact_filter)
+    # the truth moves by the integrated continuous model, not by the matrix under test
+    F_true, F_filt = _continuous_model_F(DT), transition_matrix(DT, exact=exact_filter)
     P0 = np.kron(np.eye(3), np.diag([1.0, 1.0, 0.1]))
     Lq, Lr, L0 = (np.linalg.cholesky(M) for M in (Q, R, P0))
     nees, nis = np.empty((N_RUNS, N_STEPS)), np.empty((N_RUNS, N_STEPS))
@@ -176,11 +207,14 @@ def test_covariance_stays_symmetric_psd(seed: int, log_r: float, exact: bool, up
 def test_virtual_measurement_is_the_prediction(x_list, dt: float) -> None:
     x = np.array(x_list)
     y = virtual_measurement(x, dt)
-    # eq 22 is exactly H F x of the constant-acceleration transition (rounding ~1e-14 of 1e2)
+    # eq 22 is the constant-acceleration position p + v dt + a dt^2 / 2 (rounding ~1e-14 of 1e2)
+    kinematic = position(x) + velocity(x) * dt + 0.5 * acceleration(x) * dt * dt
+    np.testing.assert_allclose(y, kinematic, rtol=0, atol=1e-12)
+    # which is H F x of the exact transition, and differs from eq 20 as printed (p + v dt) by
+    # the missing dt^2/2 a
     np.testing.assert_allclose(y, H @ transition_matrix(dt, exact=True) @ x, rtol=0, atol=1e-12)
-    # and differs from eq 20 as printed by the missing dt^2/2 a
     np.testing.assert_allclose(
-        y - H @ transition_matrix(dt, exact=False) @ x, 0.5 * dt**2 * acceleration(x), atol=1e-12
+        y - H @ _eq20_as_printed(dt) @ x, 0.5 * dt**2 * acceleration(x), atol=1e-12
     )
 
 

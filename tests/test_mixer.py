@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import null_space
@@ -14,6 +15,30 @@ VP = VehicleParams()
 B = allocation_matrix(VP)
 B_PINV = allocation_pinv(VP)
 MG = VP.mass_kg * VP.gravity_mps2
+
+
+def test_allocation_matrix_is_eq_6_entry_by_entry() -> None:
+    """Eq 6 typed from the paper, with Table 1's k_f = 0.11, k_tau = 0.052, l = 0.5 m."""
+    kf, kt, l = 0.11, 0.052, 0.5  # noqa: E741 (the paper's symbol)
+    assert (VP.thrust_coeff_Ns2, VP.drag_coeff_Nms2, VP.arm_length_m) == (kf, kt, l)
+    r3 = np.sqrt(3.0) / 2.0
+    eq6 = np.array([
+        [kf, kf, kf, kf, kf, kf],
+        [-kf * l / 2, -kf * l, -kf * l / 2, kf * l / 2, kf * l, kf * l / 2],
+        [r3 * kf * l, 0.0, -r3 * kf * l, -r3 * kf * l, 0.0, r3 * kf * l],
+        [kt, -kt, kt, -kt, kt, -kt],
+    ])  # fmt: skip
+    assert B.shape == (4, 6)
+    for i in range(4):
+        for j in range(6):
+            assert B[i, j] == pytest.approx(eq6[i, j], rel=1e-15, abs=0.0), (i, j)
+    # the same rows from the geometry: rotor k's thrust -k_f w^2 z_b at (x_k, y_k, 0) makes
+    # the moment (x_k, y_k, 0) x (0, 0, -k_f w^2) = k_f w^2 (-y_k, x_k, 0), with the rotors
+    # l from the centre at 30 + 60 (k - 1) deg from the nose towards the right (rotor 1 front
+    # right, rotor 2 on the right, ...)
+    ang = np.radians(30.0 + 60.0 * np.arange(6))
+    np.testing.assert_allclose(B[1], -kf * l * np.sin(ang), atol=1e-16)
+    np.testing.assert_allclose(B[2], kf * l * np.cos(ang), atol=1e-16)
 
 
 def test_allocation_has_full_row_rank_and_a_right_inverse() -> None:

@@ -184,3 +184,51 @@ def test_speed_limit_caps_the_cruise_speed() -> None:
     assert np.max(limited) <= 3.5 + 0.05
     assert np.max(limited) > 3.5 - 0.05  # it does cruise at the limit
     assert np.max(free) > 3.5 + 0.05  # without the limit eqs 8-9 fly much faster
+
+
+@pytest.mark.parametrize(
+    ("omega", "zeta", "inertia"),
+    [(CP.omega_phi_radps, CP.zeta_phi, VP.inertia_kgm2), (12.0, 0.6, (0.15, 0.2, 0.3))],
+    ids=["table1", "roll-own-gains"],  # Table 1's roll and pitch loops are alike: not here
+)
+def test_roll_step_response_is_the_pd_loop_of_eq_13(
+    omega: float, zeta: float, inertia: tuple[float, float, float]
+) -> None:
+    """A step east from hover, nose north, with a 2 deg tilt limit: eq 11 asks for far more
+    than 2 deg throughout, so phi_d is a 2 deg step. With q = r = 0 and theta = psi = 0 the
+    roll is exactly phi'' = L / J_x with eq 13's L held over each 10 ms step (small enough that
+    no rotor saturates): phi_{k+1} = phi_k + p_k dt + L_k dt^2 / (2 J_x), p_{k+1} = p_k +
+    L_k dt / J_x, which RK4 integrates exactly. Its response is close to the continuous
+    second-order one, 1 - e^{-zeta w t} (cos w_d t + zeta / sqrt(1 - zeta^2) sin w_d t).
+    The second case gives roll gains and J_x unlike pitch's, so a swap of the two shows."""
+    cp = ControllerParams(tilt_limit_deg=2.0, omega_phi_radps=omega, zeta_phi=zeta)
+    vp = VehicleParams(inertia_kgm2=inertia)
+    n = 150  # 1.5 s: ~10 time constants 1 / (zeta w)
+    states, wrenches, v_ned = np.empty((n, N_STATE)), np.empty((n, 4)), np.empty((n, 3))
+    B, B_pinv = allocation_matrix(vp), allocation_pinv(vp)
+    east, ctl, veh = np.array([0.0, 100.0, -3.0]), pack_controller(cp, None), pack_vehicle(vp)
+    _, ok = fly(_state(), east, 0.0, ctl, veh, B, B_pinv, DT, states, wrenches, v_ned)
+    assert ok
+    step, w = math.radians(2.0), omega
+    phi, p = np.zeros(n), np.zeros(n)
+    for k in range(n - 1):
+        acc = w * w * (step - phi[k]) - 2.0 * zeta * w * p[k]  # eq 13 over J_x
+        phi[k + 1] = phi[k] + p[k] * DT + 0.5 * acc * DT * DT
+        p[k + 1] = p[k] + acc * DT
+    # rounding of the mixer's pinv (~1e-15 relative) over 150 steps: 1e-12 rad
+    np.testing.assert_allclose(states[:, 6], phi, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(states[:, 9], p, rtol=0.0, atol=1e-11)
+    eq13 = inertia[0] * (w * w * (step - phi) - 2 * zeta * w * p)
+    np.testing.assert_allclose(wrenches[:, 1], eq13, rtol=0.0, atol=1e-11)  # realised: no clip
+    assert np.max(np.abs(states[:, [7, 8, 10, 11]])) < 1e-12  # no pitch or yaw
+    t = np.arange(n) * DT
+    wd = w * math.sqrt(1.0 - zeta**2)
+    decay = np.exp(-zeta * w * t)
+    cont = step * (1.0 - decay * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t)))
+    # holding L over 10 ms (w dt = 0.15 for Table 1) departs from the continuous loop by 3.8 %
+    # of the step at most (measured); the overshoot exp(-zeta pi / sqrt(1 - zeta^2)), 4.6 %
+    # continuous for zeta = 0.7, is 4.64 % (zeta = 0.6 or 0.8 would give 9.5 % or 1.5 %)
+    np.testing.assert_allclose(states[:, 6], cont, rtol=0.0, atol=0.05 * step)
+    overshoot = states[:, 6].max() / step - 1.0
+    assert overshoot == pytest.approx(math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), abs=0.01)
+    assert states[-1, 6] == pytest.approx(step, rel=2e-3)
