@@ -175,13 +175,24 @@ def prepare(m: Mutant | None, tmp_root: Path | None) -> Path:
     return work
 
 
+def _installed_sources() -> list[str]:
+    """The folders this interpreter imports hexavoid from (the editable install's ``src``,
+    which need not be this tree's when the script runs from another worktree)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("hexavoid")
+    locations = spec.submodule_search_locations if spec is not None else None
+    return [str(Path(p).parent) for p in (locations or [])]
+
+
 def child_env(work: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in {"HEXAVOID_UPDATE_GOLDEN",
                                                               "NUMBA_DISABLE_JIT"}}  # fmt: skip
     src = work / "repo" / "src"
     env.update(
         PYTHONPATH=os.pathsep.join([str(src), str(work / "guard")]),
-        HEXAVOID_MUTANT_DROP=str(ROOT / "src"), HEXAVOID_MUTANT_SRC=str(src),
+        HEXAVOID_MUTANT_DROP=os.pathsep.join([str(ROOT / "src"), *_installed_sources()]),
+        HEXAVOID_MUTANT_SRC=str(src),
         NUMBA_CACHE_DIR=str(work / "numba-cache"), PYTHONDONTWRITEBYTECODE="1",
     )  # fmt: skip
     return env
