@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from hexavoid.campaign.montecarlo import Encounter, draw_encounter, encounter_scenario, scenario_rng
+from hexavoid.campaign.montecarlo import Encounter, encounter_scenario, scenario_encounter
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
 from hexavoid.guidance.options import Algorithm
@@ -57,11 +57,11 @@ def _draw_fields(enc: Encounter) -> dict[str, Any]:
 def scenario_rows(
     spec: CampaignSpec, seed: int, index: int, nominal: Nominal | None = None
 ) -> list[dict[str, Any]]:
-    """The rows of scenario ``index``, one per algorithm, all on the same drawn encounter;
+    """The rows of scenario ``index``, one per algorithm, all on the same encounter;
     ``nominal``, the :func:`~hexavoid.sim.loop.nominal_flight` of ``spec.base``, saves time,
     as does the sighting of its first run, given to the others."""
     try:
-        enc = draw_encounter(scenario_rng(seed, index), spec)
+        enc = scenario_encounter(spec, seed, index)
     except Exception as err:  # recorded with its error (e.g. an overflow); the campaign goes on
         return error_rows(spec, index, _describe(err))
     rows = {a: {"index": index, "algorithm": a.value, **_draw_fields(enc)} for a in spec.algorithms}

@@ -1,4 +1,5 @@
-"""The encounter generator of Section 6.3 (eqs 26-29), one random stream per scenario.
+"""The encounter generator of Section 6.3 (eqs 26-29), one random stream per scenario; and
+the encounters of a spec's ``[encounters]`` table instead (:func:`scenario_encounter`).
 
 Scenario ``index`` of a campaign with seed ``seed`` draws from its own stream,
 ``SeedSequence(seed, spawn_key=(index,))`` - the ``index``-th child that
@@ -21,7 +22,8 @@ from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.sim.scenario import ObstacleConfig, Scenario
 from hexavoid.vehicle.dynamics import N_STATE
 
-__all__ = ["Encounter", "MAX_DRAWS", "scenario_rng", "draw_encounter", "encounter_scenario"]
+__all__ = ["Encounter", "MAX_DRAWS", "scenario_rng", "draw_encounter", "table_encounter",
+           "scenario_encounter", "encounter_scenario"]  # fmt: skip
 
 MAX_DRAWS = 100_000  # a scenario whose stream yields no kept draw in this many is an error
 
@@ -30,14 +32,15 @@ Vec = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class Encounter:
-    """One drawn obstacle (NED, SI) and how many draws its stream rejected before it."""
+    """One drawn obstacle (NED, SI) and how many draws its stream rejected before it; one of
+    an encounter table has no draw parameters (None)."""
 
-    l_p_m: float
-    t_go_s: float
-    v_o_mps: float
-    a_o_mps2: float
-    theta_p_rad: float
-    varphi_p_rad: float
+    l_p_m: float | None
+    t_go_s: float | None
+    v_o_mps: float | None
+    a_o_mps2: float | None
+    theta_p_rad: float | None
+    varphi_p_rad: float | None
     radius_m: float
     r0_ned: Vec
     v0_ned: Vec
@@ -123,8 +126,9 @@ def _encounter(draw: _Draw, rejected: int, excluded: bool) -> Encounter:
     )  # fmt: skip
 
 
-def _excluded(draw: _Draw, spec: CampaignSpec, x_fov: np.ndarray, lid: np.ndarray) -> bool:
-    d = spec.draw
+def _excluded(
+    draw: _Draw, d: DrawSpec, spec: CampaignSpec, x_fov: np.ndarray, lid: np.ndarray
+) -> bool:
     if draw.t_go <= d.min_time_to_go_s:
         return True
     if d.fov_exclusion == "none":
@@ -136,24 +140,53 @@ def _excluded(draw: _Draw, spec: CampaignSpec, x_fov: np.ndarray, lid: np.ndarra
 def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
     """The encounter of one scenario, drawn from its stream ``rng`` (see the module doc).
 
-    Raises ValueError when ``count = "kept"`` and no draw survives in :data:`MAX_DRAWS`.
+    Raises ValueError when ``count = "kept"`` and no draw survives in :data:`MAX_DRAWS`, or
+    when the spec has no ``[draw]``.
     """
+    d = spec.draw
+    if d is None:
+        raise ValueError("the spec has no [draw]: its encounters are a table's")
     uav = spec.base.uav
     start = uav.position_ned_m
     toward_goal = np.subtract(uav.goal_ned_m, start)
     hx, hy, hz = (toward_goal / np.linalg.norm(toward_goal)).tolist()
-    bounds = _bounds(spec.draw)
+    bounds = _bounds(d)
     # the FoV pyramid of the scenario's LiDAR, unbounded in range: a direction test
     lid = pack_lidar(spec.base.lidar.model_copy(update={"range_m": math.inf}))
     x_fov = _fov_state(math.radians(uav.yaw_deg))
-    tries = 1 if spec.draw.count == "drawn" else MAX_DRAWS
+    tries = 1 if d.count == "drawn" else MAX_DRAWS
     for rejected in range(tries):
-        draw = _draw_once(rng, spec.draw, bounds, start, (hx, hy, hz))
-        if not _excluded(draw, spec, x_fov, lid):
+        draw = _draw_once(rng, d, bounds, start, (hx, hy, hz))
+        if not _excluded(draw, d, spec, x_fov, lid):
             return _encounter(draw, rejected, excluded=False)
-    if spec.draw.count == "drawn":
+    if d.count == "drawn":
         return _encounter(draw, 1, excluded=True)
     raise ValueError(f"no draw survived the exclusions in {MAX_DRAWS} tries")
+
+
+def table_encounter(spec: CampaignSpec, index: int) -> Encounter:
+    """Row ``index`` (0-based, file order) of the spec's encounter table: never excluded, no
+    draw parameters. Raises ValueError when the spec has no table loaded."""
+    table = spec.encounters.table if spec.encounters is not None else None
+    if table is None:
+        raise ValueError("the spec's encounter table is not loaded")
+    o = table.obstacle(index)
+    return Encounter(
+        l_p_m=None, t_go_s=None, v_o_mps=None, a_o_mps2=None, theta_p_rad=None,
+        varphi_p_rad=None, radius_m=o["radius_m"],
+        r0_ned=(o["obs_x0_ned_m"], o["obs_y0_ned_m"], o["obs_z0_ned_m"]),
+        v0_ned=(o["obs_vx0_ned_mps"], o["obs_vy0_ned_mps"], o["obs_vz0_ned_mps"]),
+        a_ned=(o["obs_ax_ned_mps2"], o["obs_ay_ned_mps2"], o["obs_az_ned_mps2"]),
+        rejected_draws=0, excluded=False,
+    )  # fmt: skip
+
+
+def scenario_encounter(spec: CampaignSpec, seed: int, index: int) -> Encounter:
+    """The encounter of scenario ``index``: the table's ``index``-th row, or drawn from the
+    scenario's stream (``seed`` draws nothing for a table)."""
+    if spec.encounters is not None:
+        return table_encounter(spec, index)
+    return draw_encounter(scenario_rng(seed, index), spec)
 
 
 def encounter_scenario(spec: CampaignSpec, index: int, enc: Encounter, algo: Algorithm) -> Scenario:

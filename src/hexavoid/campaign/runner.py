@@ -18,7 +18,7 @@ from hexavoid.campaign.dispatch import dask_backend, execute, local_backend
 from hexavoid.campaign.progress import Progress
 from hexavoid.campaign.spec import MAX_SCENARIOS, MAX_SEED, CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
-from hexavoid.errors import UserError
+from hexavoid.errors import UserError, elide
 from hexavoid.forking import usable_cores
 from hexavoid.outdir import writer_lock
 
@@ -56,6 +56,9 @@ def run_campaign(
                                    ("--batch-size", batch_size, 1, MAX_BATCH_SIZE)):  # fmt: skip
         if value is not None and (isinstance(value, bool) or not low <= value <= high):
             raise UserError(f"{flag} {value}: must be an integer from {low} to {high}")
+    if spec.encounters is not None and n > spec.encounters.n_encounters:
+        raise UserError(f"--n {n}: the encounter table {elide(spec.encounters.file)} holds only "
+                        f"{spec.encounters.n_encounters} encounters")  # fmt: skip
     if workers is not None and scheduler is not None:
         raise UserError("--workers and --scheduler: give one (a cluster brings its own workers)")
     with writer_lock(out, "campaign"):

@@ -1,11 +1,12 @@
 """Campaign spec files: TOML -> a validated, frozen :class:`CampaignSpec`.
 
 A campaign is a base scenario (the ``[base]`` table, with the same keys as a scenario file but
-no ``[[obstacles]]``: the obstacle is drawn), the distributions of eqs 26-29 (``[draw]``), the
+no ``[[obstacles]]``: the obstacle is drawn), the distributions of eqs 26-29 (``[draw]``) or a
+table of encounters to fly (``[encounters]``, :mod:`hexavoid.campaign.encounters`), the
 algorithms to compare on the same encounters, the default size and seed. Like scenario files,
 specs are data: unknown keys, wrong types, NaN and infinities, and a campaign whose largest
-drawn obstacle would take a run beyond the limits of :mod:`hexavoid.sim.budget`, are refused
-with a one-line :class:`ScenarioError` naming the field.
+obstacle would take a run beyond the limits of :mod:`hexavoid.sim.budget`, are refused with a
+one-line :class:`ScenarioError` naming the field.
 """
 
 from __future__ import annotations
@@ -14,19 +15,42 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, Strict, model_validator
+from pydantic import (
+    Field,
+    SerializerFunctionWrapHandler,
+    Strict,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
 
+from hexavoid.campaign.encounters import MAX_ENCOUNTERS, EncounterTable, read_encounter_table
+from hexavoid.errors import elide
 from hexavoid.guidance.options import Algorithm
 from hexavoid.sim.budget import check_drawn_obstacle
-from hexavoid.sim.scenario import DEFAULT_POINT_SPACING_M, Scenario, load_model
-from hexavoid.validation import Model, Name, NonNegFloat, PositiveFloat, whole_steps
+from hexavoid.sim.scenario import (
+    DEFAULT_POINT_SPACING_M,
+    Scenario,
+    ScenarioError,
+    apply_overrides,
+    parse_toml,
+)
+from hexavoid.validation import (
+    Model,
+    Name,
+    NonNegFloat,
+    PositiveFloat,
+    format_validation_error,
+    whole_steps,
+)
 
-__all__ = ["Uniform", "DrawSpec", "CampaignSpec", "load_campaign_spec", "CAMPAIGN_BUILTINS",
-           "MAX_SCENARIOS", "MAX_SEED"]  # fmt: skip
+__all__ = ["Uniform", "DrawSpec", "EncountersSpec", "CampaignSpec", "load_campaign_spec",
+           "CAMPAIGN_BUILTINS", "MAX_SCENARIOS", "MAX_SEED"]  # fmt: skip
 
 CAMPAIGN_BUILTINS = ("sim3",)
 MAX_SCENARIOS = 10**8  # n_scenarios (the paper's: 500)
 MAX_SEED = 2**63 - 1  # seed, from 0
+_NOT_BOTH = "give [draw] (the paper's generator) or [encounters] (a table), not both"
 
 
 class Uniform(Model):
@@ -73,18 +97,87 @@ class DrawSpec(Model):
         return self
 
 
+class EncountersSpec(Model):
+    """The ``[encounters]`` table: the encounters are the rows of ``file``, flown in order.
+
+    A spec file gives ``file`` only; :func:`load_campaign_spec` reads and validates the table
+    and puts it in ``table``, with its ``sha256`` and size, which the manifest keeps (the rows
+    are not dumped). A spec read back from a manifest has no ``table``: it can be summarised
+    and plotted, not flown."""
+
+    file: str = Field(min_length=1)  # as the spec gives it
+    sha256: str = Field(pattern=r"^[0-9a-f]{64}$")  # of the file's bytes
+    n_encounters: int = Field(ge=1, le=MAX_ENCOUNTERS)
+    table: EncounterTable | None = Field(default=None, exclude=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_table(cls, data: Any) -> Any:
+        table = data.get("table") if isinstance(data, dict) else None
+        if isinstance(table, EncounterTable):
+            data = {"sha256": table.sha256, "n_encounters": len(table), **data}
+        elif isinstance(data, dict) and "sha256" not in data:
+            raise ValueError("file: the table was not read (load the spec with "
+                             "hexavoid.campaign.spec.load_campaign_spec)")  # fmt: skip
+        return data
+
+    @model_validator(mode="after")
+    def _matches(self) -> EncountersSpec:
+        t = self.table
+        if t is not None and (t.sha256, len(t)) != (self.sha256, self.n_encounters):
+            raise ValueError("sha256: not the table's")
+        return self
+
+
+def _table_size(enc: Any) -> int | None:
+    """The encounters in ``[encounters]`` as given to :class:`CampaignSpec` (None: not known,
+    the model refuses it)."""
+    if isinstance(enc, EncountersSpec):
+        return enc.n_encounters
+    table = enc.get("table") if isinstance(enc, dict) else None
+    if isinstance(table, EncounterTable):
+        return len(table)
+    n = enc.get("n_encounters") if isinstance(enc, dict) else None
+    return n if isinstance(n, int) and not isinstance(n, bool) else None
+
+
 class CampaignSpec(Model):
-    """A whole campaign file. ``algorithms[0]`` is the primary one of the summary."""
+    """A whole campaign file. ``algorithms[0]`` is the primary one of the summary. Exactly one
+    of ``draw`` (the default) and ``encounters`` is set."""
 
     name: Name = "campaign"
-    n_scenarios: int = Field(default=500, ge=1, le=MAX_SCENARIOS)  # default of --n
+    # default of --n; with [encounters], the table's size
+    n_scenarios: int = Field(default=500, ge=1, le=MAX_SCENARIOS)
     seed: int = Field(default=0, ge=0, le=MAX_SEED)  # default of --seed
     algorithms: list[Annotated[Algorithm, Strict(False)]] = Field(
         default=[Algorithm.PROPOSED], min_length=1
     )
     series_period_s: PositiveFloat = 0.1  # period of the stored separation-vs-time series
     base: Scenario
-    draw: DrawSpec = DrawSpec()
+    draw: DrawSpec | None = None  # DrawSpec() unless [encounters] is given
+    encounters: EncountersSpec | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _draw_or_table(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        table = data.get("encounters")
+        if table is None:
+            return data if data.get("draw") is not None else {**data, "draw": DrawSpec()}
+        if "draw" in data:
+            raise ValueError(f"draw: {_NOT_BOTH}")
+        n = _table_size(table)
+        if "n_scenarios" not in data and n is not None:  # every encounter of the table
+            data = {**data, "n_scenarios": n}
+        return data
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """As a spec file gives it: ``draw`` or ``encounters``, not the other (None)."""
+        data: dict[str, Any] = handler(self)
+        data.pop("draw" if self.encounters is not None else "encounters", None)
+        return data
 
     @model_validator(mode="before")
     @classmethod
@@ -104,13 +197,33 @@ class CampaignSpec(Model):
             raise ValueError(f"algorithms: listed twice in {[a.value for a in self.algorithms]}")
         if self.base.obstacles:
             raise ValueError("base.obstacles: not allowed in a campaign; the obstacle is drawn")
-        start, goal = self.base.uav.position_ned_m, self.base.uav.goal_ned_m
-        if math.dist(start, goal) == 0.0:
-            raise ValueError(f"base.uav.goal_ned_m: must differ from the start {start}")
         self.series_stride  # noqa: B018 - raises ValueError when the periods do not nest
-        # the drawn obstacle has the default point spacing
-        check_drawn_obstacle(self.base, self.draw.radius_m.high, DEFAULT_POINT_SPACING_M)
+        start, goal = self.base.uav.position_ned_m, self.base.uav.goal_ned_m
+        if self.draw is not None:
+            if math.dist(start, goal) == 0.0:  # a hovering UAV has no path to put r_p on
+                raise ValueError(
+                    f"base.uav.goal_ned_m: must differ from the start {start}: the paper's "
+                    "generator (eqs 26-29) puts the impact point on the path; fly a hovering "
+                    "UAV with an [encounters] table"
+                )
+            # the drawn obstacle has the default point spacing
+            check_drawn_obstacle(self.base, self.draw.radius_m.high, DEFAULT_POINT_SPACING_M)
+        elif self.encounters is None:
+            raise ValueError("draw: give [draw] (the paper's generator) or [encounters]")
+        else:
+            self._check_table(self.encounters)
         return self
+
+    def _check_table(self, enc: EncountersSpec) -> None:
+        if self.n_scenarios > enc.n_encounters:
+            raise ValueError(f"n_scenarios: {self.n_scenarios} is more than the "
+                             f"{enc.n_encounters} encounters of {elide(enc.file)}")  # fmt: skip
+        if enc.table is not None:  # the largest obstacle, at the default point spacing
+            row = int(enc.table.values[:, 0].argmax())
+            check_drawn_obstacle(self.base, float(enc.table.values[row, 0]),
+                                 DEFAULT_POINT_SPACING_M,
+                                 field=f"{enc.table.label} row {row + 1}, column radius_m",
+                                 remedy="use smaller radii")  # fmt: skip
 
     @property
     def series_stride(self) -> int:
@@ -119,6 +232,43 @@ class CampaignSpec(Model):
                            "base.controller.dt_s")  # fmt: skip
 
 
+def _read_table(raw: dict[str, Any], source: str | Path, label: str) -> dict[str, Any]:
+    """``raw`` with its ``[encounters]`` table read (relative to the spec file's folder, or to
+    the current directory for a built-in spec) and validated, once, here."""
+    enc = raw.get("encounters")
+    if not isinstance(enc, dict):
+        return raw  # absent, or refused by the model, naming the field
+    for key in enc:
+        if key != "file":
+            raise ScenarioError(f"{label}: encounters.{elide(key)}: unknown key")
+    if not isinstance(enc.get("file"), str):
+        got = "required field is missing" if "file" not in enc else (
+            f"expected a path (a string), got {elide(repr(enc['file']))}")  # fmt: skip
+        raise ScenarioError(f"{label}: encounters.file: {got}")
+    if "draw" in raw:
+        raise ScenarioError(f"{label}: draw: {_NOT_BOTH}")
+    name: str = enc["file"]
+    path = Path(name)
+    if not path.is_absolute() and not (isinstance(source, str) and source in CAMPAIGN_BUILTINS):
+        path = Path(source).parent / path
+    table = read_encounter_table(path, elide(name))
+    return {**raw, "encounters": {"file": name, "table": table}}
+
+
 def load_campaign_spec(source: str | Path, sets: list[str] | None = None) -> CampaignSpec:
-    """A validated campaign spec from a TOML file or built-in name (``sim3``), with ``--set``."""
-    return load_model(CampaignSpec, source, CAMPAIGN_BUILTINS, sets)
+    """A validated campaign spec from a TOML file or built-in name (``sim3``), with ``--set``;
+    its encounter table, if any, read and validated (:mod:`hexavoid.campaign.encounters`).
+    ``--set encounters.file=...`` on a spec that draws replaces its ``[draw]`` and its
+    ``n_scenarios`` (unless ``--set`` gives them too: then both are refused)."""
+    raw, label = parse_toml(source, CAMPAIGN_BUILTINS)
+    set_keys = {item.partition("=")[0].strip().split(".")[0] for item in sets or []}
+    if "encounters" in set_keys and "encounters" not in raw and "draw" not in set_keys:
+        # a table given by --set replaces the file's generator, and the size meant for it
+        raw.pop("draw", None)
+        if "n_scenarios" not in set_keys:
+            raw.pop("n_scenarios", None)
+    raw = _read_table(apply_overrides(raw, CampaignSpec, sets or []), source, label)
+    try:
+        return CampaignSpec.model_validate(raw)
+    except ValidationError as err:
+        raise ScenarioError(format_validation_error(err, prefix=f"{label}: ")) from None

@@ -169,8 +169,9 @@ def summarise(
         "campaign": spec.name,
         "seed": seed,
         "n_requested": n,
-        "count": spec.draw.count,
-        "fov_exclusion": spec.draw.fov_exclusion,
+        "count": spec.draw.count if spec.draw else None,  # None: an encounter table's
+        "fov_exclusion": spec.draw.fov_exclusion if spec.draw else None,
+        **({} if spec.encounters is None else {"encounters": spec.encounters.model_dump()}),
         "acceptance_rate": _rate(primary["n_scenarios"], n_draws),
         "primary_algorithm": names[0],
         "profile": spec.base.guidance.profile,

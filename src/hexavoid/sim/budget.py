@@ -123,12 +123,14 @@ def check_scenario(sc: Scenario, default_spacing_m: float) -> None:
     _check(sc, obstacles, "", "use a larger point_spacing_m")
 
 
-def check_drawn_obstacle(base: Scenario, radius_m: float, spacing_m: float) -> None:
+def check_drawn_obstacle(
+    base: Scenario, radius_m: float, spacing_m: float, field: str = "draw.radius_m.high",
+    remedy: str = "use a smaller draw.radius_m.high",
+) -> None:  # fmt: skip
     """ValueError naming the field when a campaign's run of ``base`` with a drawn
-    obstacle of radius up to ``radius_m`` (``draw.radius_m.high``), its surface points
-    ``spacing_m`` apart, is beyond a limit."""
+    obstacle of radius up to ``radius_m`` (``field``: ``draw.radius_m.high``, or an
+    encounter table's largest radius), its surface points ``spacing_m`` apart, is beyond a
+    limit."""
     what = f"{radius_m:g} m at the drawn obstacle's point spacing of {spacing_m:g} m"
     points = surface_point_count(radius_m, spacing_m)
-    _check(
-        base, [("draw.radius_m.high", what, points)], "base.", "use a smaller draw.radius_m.high"
-    )
+    _check(base, [(field, what, points)], "base.", remedy)
