@@ -8,9 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from hexavoid.campaign.bound import DELAYS_S, bound_of, escape_directions
+from hexavoid.campaign.bound import (
+    DELAYS_S,
+    bound_of,
+    encounter_bound,
+    escape_directions,
+    obstacle_rows,
+)
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.inputs import build_world, loop_inputs
+from hexavoid.sim.inputs import flight_params
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import Scenario, load_scenario
 
@@ -31,11 +37,7 @@ def _inputs(sc: Scenario):  # type: ignore[no-untyped-def]
     dt = sc.controller.dt_s
     t_d = result.summary["first_detection_time_s"]
     k_d = None if t_d is None else round(t_d / dt)
-    o = sc.obstacles[0]
-    obstacles = np.array([[*o.position_ned_m, *o.velocity_ned_mps, *o.acceleration_ned_mps2,
-                           o.radius_m]])  # fmt: skip
-    vehicle = loop_inputs(sc, build_world(sc)).vehicle
-    return states, k_d, obstacles, vehicle, dt
+    return states, k_d, obstacle_rows(sc), flight_params(sc), dt
 
 
 def _by_hand(sc: Scenario) -> tuple[float, float, float]:
@@ -78,8 +80,7 @@ def _by_hand(sc: Scenario) -> tuple[float, float, float]:
 
 
 def _bound(sc: Scenario):  # type: ignore[no-untyped-def]
-    states, k_d, obstacles, vehicle, dt = _inputs(sc)
-    return bound_of(states, k_d, sc.n_steps, obstacles, vehicle, dt, sc.lidar.range_m)
+    return encounter_bound(sc, simulate(sc))
 
 
 def test_the_escape_directions_are_26_distinct_units_spread_evenly() -> None:
@@ -124,6 +125,28 @@ def test_the_bound_is_never_below_the_flight_without_avoidance() -> None:
     for index in range(12):
         enc = draw_encounter(scenario_rng(3, index), spec)
         sc = encounter_scenario(spec, index, enc, Algorithm.NONE)
-        states, k_d, obstacles, vehicle, dt = _inputs(sc)
-        got = bound_of(states, k_d, sc.n_steps, obstacles, vehicle, dt, sc.lidar.range_m)
-        assert got.min_separation_m >= simulate(sc).summary["min_separation_m"] - 1e-6
+        unavoided = simulate(sc)
+        got = encounter_bound(sc, unavoided)
+        assert got.min_separation_m >= unavoided.summary["min_separation_m"] - 1e-6
+
+
+def test_the_flight_without_avoidance_is_one_of_the_family() -> None:
+    """A vehicle whose controller has no gain cannot manoeuvre: every escape coasts (here, at
+    rest, into an obstacle on a head-on course) while the recorded flight without avoidance
+    moves aside at 5 m/s; the bound is that flight's separation, the slack 2 s."""
+    from hexavoid.vehicle.control import C_TILT, C_VMAX
+
+    sc = load_scenario("sim2", ["duration_s=4"])
+    veh, ctl, B, B_pinv = flight_params(sc)
+    still = np.zeros_like(ctl)
+    still[C_TILT], still[C_VMAX] = ctl[C_TILT], ctl[C_VMAX]
+    dt, n = sc.controller.dt_s, sc.n_steps
+    t = np.arange(n) * dt
+    states = np.zeros((n, 12))
+    states[:, 1] = np.where(t > 0.5, 5.0 * (t - 0.5), 0.0)  # aside, along +y, from 0.5 s
+    obstacle = np.array([[6.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])  # head on
+    got = bound_of(states, 50, n, obstacle, (veh, still, B, B_pinv), dt, 10.0)
+    centre = obstacle[0, :3] + obstacle[0, 3:6] * t[:, None]
+    held = float((np.linalg.norm(states[:, :3] - centre, axis=1) - 1.0).min())
+    assert held > 0.5 and got.min_separation_m == pytest.approx(held, abs=1e-12)
+    assert got.slack_s == 2.0

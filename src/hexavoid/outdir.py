@@ -61,7 +61,7 @@ def prepare_out_dir(path: Path) -> Path:
     """Create ``path`` (and parents); a folder that cannot be written is a user error."""
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".hexavoid-write-test"
+        probe = path / f".hexavoid-write-test.{writer_id()}.tmp"  # two writers: two probes
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as err:

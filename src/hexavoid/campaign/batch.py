@@ -14,12 +14,14 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
+from hexavoid.campaign.bound import encounter_bound
 from hexavoid.campaign.montecarlo import Encounter, encounter_scenario, scenario_encounter
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
 from hexavoid.guidance.options import Algorithm
 from hexavoid.sim.inputs import Nominal, Sighting
 from hexavoid.sim.loop import nominal_flight, simulate_sighted
+from hexavoid.sim.result import SimResult
 
 __all__ = ["run_batch", "scenario_rows", "error_rows"]
 
@@ -69,6 +71,7 @@ def scenario_rows(
         return list(rows.values())
     # the run that never avoids first: every other run sees what it saw until it avoids
     sighting: Sighting | None = None
+    unavoided: SimResult | None = None  # the run by none, which the bound starts from
     for algo in sorted(spec.algorithms, key=lambda a: a is not Algorithm.NONE):
         row = rows[algo]
         wall0 = time.perf_counter()
@@ -83,9 +86,31 @@ def scenario_rows(
             row["error"] = _describe(err)
         else:
             sighting = seen if sighting is None else sighting
+            unavoided = result if algo is Algorithm.NONE else unavoided
             row.update(outcome)
         row["wall_time_s"] = time.perf_counter() - wall0
+    if spec.bound:
+        bound: dict[str, Any]
+        try:
+            bound = _bound_fields(spec, index, enc, nominal, sighting, unavoided)
+        except Exception as err:  # the campaign asked for it: the scenario failed
+            bound = {"error": f"bound: {_describe(err)}"}
+        for row in rows.values():
+            row.update(bound)
     return list(rows.values())
+
+
+def _bound_fields(
+    spec: CampaignSpec, index: int, enc: Encounter, nominal: Nominal | None,
+    sighting: Sighting | None, unavoided: SimResult | None,
+) -> dict[str, float]:  # fmt: skip
+    """The encounter's avoidability bound (:mod:`hexavoid.campaign.bound`), from its run by
+    ``none`` (``unavoided``; flown here when the campaign does not fly ``none``)."""
+    sc = encounter_scenario(spec, index, enc, Algorithm.NONE)
+    if unavoided is None:
+        unavoided = simulate_sighted(sc, nominal, sighting)[0]
+    b = encounter_bound(sc, unavoided)
+    return {"bound_min_separation_m": b.min_separation_m, "bound_slack_s": b.slack_s}
 
 
 def run_batch(spec: CampaignSpec, seed: int, indices: Sequence[int]) -> pa.Table:

@@ -34,12 +34,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from hexavoid.jit import njit
+from hexavoid.sim.inputs import flight_params
+from hexavoid.sim.result import SimResult
+from hexavoid.sim.scenario import Scenario
 from hexavoid.vehicle.control import control
 from hexavoid.vehicle.dynamics import rk4_into
 from hexavoid.vehicle.mixer import mix_into
 
-__all__ = ["Bound", "escape_directions", "escape_separation", "bound_of", "DELAYS_S",
-           "SLACK_MAX_S"]  # fmt: skip
+__all__ = ["Bound", "escape_directions", "escape_separation", "bound_of", "encounter_bound",
+           "obstacle_rows", "DELAYS_S", "SLACK_MAX_S"]  # fmt: skip
 
 SLACK_MAX_S = 2.0
 DELAYS_S = tuple(round(0.05 * i, 2) for i in range(41))  # 0, 0.05, ... 2.0 s
@@ -152,3 +155,20 @@ def bound_of(
         tries.remove(ok)
         tries.insert(0, ok)  # the manoeuvre that worked is tried first at the next delay
     return Bound(best, slack)
+
+
+def obstacle_rows(sc: Scenario) -> np.ndarray:
+    """The obstacles of ``sc`` as :func:`bound_of` takes them: (m, 10) r0, v0, a [NED],
+    radius."""
+    return np.array([[*o.position_ned_m, *o.velocity_ned_mps, *o.acceleration_ned_mps2,
+                      o.radius_m] for o in sc.obstacles]).reshape(-1, 10)  # fmt: skip
+
+
+def encounter_bound(sc: Scenario, unavoided: SimResult) -> Bound:
+    """The bound of the encounter of ``sc`` from ``unavoided``, ``sc`` flown by ``none``,
+    the manoeuvres aiming ``sc.lidar.range_m`` away."""
+    dt = sc.controller.dt_s
+    t_d = unavoided.summary["first_detection_time_s"]
+    k_d = None if t_d is None else round(t_d / dt)
+    return bound_of(unavoided.trace.states, k_d, sc.n_steps, obstacle_rows(sc),
+                    flight_params(sc), dt, sc.lidar.range_m)  # fmt: skip

@@ -153,6 +153,7 @@ class CampaignSpec(Model):
         default=[Algorithm.PROPOSED], min_length=1
     )
     series_period_s: PositiveFloat = 0.1  # period of the stored separation-vs-time series
+    bound: bool = False  # each encounter's avoidability bound in its rows (campaign.bound)
     base: Scenario
     draw: DrawSpec | None = None  # DrawSpec() unless [encounters] is given
     encounters: EncountersSpec | None = None
@@ -174,9 +175,12 @@ class CampaignSpec(Model):
 
     @model_serializer(mode="wrap")
     def _dump(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
-        """As a spec file gives it: ``draw`` or ``encounters``, not the other (None)."""
+        """As a spec file gives it: ``draw`` or ``encounters``, not the other (None); ``bound``
+        only when set (so the manifests of campaigns without it are as before it existed)."""
         data: dict[str, Any] = handler(self)
         data.pop("draw" if self.encounters is not None else "encounters", None)
+        if not self.bound:
+            data.pop("bound", None)
         return data
 
     @model_validator(mode="before")

@@ -56,13 +56,14 @@ SCHEMA = pa.schema(
         ("min_separation_m", _F), ("min_separation_time_s", _F), ("collided", _B),
         ("margin_violated", _B), ("exit_status", _S), ("first_detection_time_s", _F),
         ("goal_reached_time_s", _F), ("max_speed_mps", _F), ("duration_s", _F),
+        ("bound_min_separation_m", _F), ("bound_slack_s", _F),  # null unless spec.bound
         ("error", _S), ("wall_time_s", _F),
         ("separation_m", pa.list_(pa.float32())),  # every series_period_s from t = 0
     ]
 )  # fmt: skip
 
 _MANIFEST, _RUNS, _SUMMARY, _FIGURES = "manifest.json", "runs.parquet", "summary.json", "figures"
-FIGURES = ("separation_all.png", "min_separation.png")  # what the campaign's figures are named
+FIGURES = ("separation_all.png", "min_separation.png", "bound.png")  # the campaign's figures
 SET_ASIDE = "set-aside"  # where repair moves the files that fail the check
 _FORMAT = 2  # 2: the ledger records every batch
 _OUR_TMP = re.compile(r"\..+\.\d+-[0-9a-f]+\.tmp")  # a temporary file of a hexavoid writer

@@ -22,8 +22,10 @@ __all__ = ["wilson_interval", "mcnemar_p", "summarise", "SUMMARY_COLUMNS"]
 
 SUMMARY_COLUMNS = [
     "excluded", "rejected_draws", "collided", "margin_violated", "min_separation_m",
-    "exit_status", "goal_reached_time_s", "error", "wall_time_s",
+    "exit_status", "goal_reached_time_s", "error", "wall_time_s", "bound_min_separation_m",
+    "bound_slack_s",
 ]  # fmt: skip
+SLACK_AVOIDABLE_S = 1.0  # an encounter whose bound has this much slack should never collide
 _Z95 = 1.959963984540054  # scipy.stats.norm.ppf(0.975)
 _MAX_LISTED_FAILURES = 100
 _SAME_M = 1e-6  # run summaries round separations to 1e-6 m
@@ -80,6 +82,8 @@ def _columns(sub: pa.Table) -> dict[str, np.ndarray]:
             zero_copy_only=False),
         "exit_status": filled("exit_status", "").astype(str),
         "wall_time_s": filled("wall_time_s", math.nan),
+        "bound_min_separation_m": filled("bound_min_separation_m", math.nan),
+        "bound_slack_s": filled("bound_slack_s", math.nan),
     }  # fmt: skip
 
 
@@ -114,6 +118,38 @@ def _algorithm(cols: dict[str, np.ndarray]) -> dict[str, Any]:
         "n_goal_reached": int(cols["goal_reached"][done].sum()),
         "exit_status": {str(s): int(c) for s, c in zip(status, counts, strict=True)},
         "run_time_s": round(float(np.nansum(cols["wall_time_s"])), 3),
+    }
+
+
+def _bound(cols: dict[str, np.ndarray], d_sm: float) -> dict[str, Any]:
+    """The avoidability bound's rates over the encounters it was computed for (not excluded,
+    not failed): contact-free where its separation is > 0, margin kept where >= d_sm."""
+    b = cols["bound_min_separation_m"][~cols["excluded"]]
+    slack = cols["bound_slack_s"][~cols["excluded"]][~np.isnan(b)]
+    b = b[~np.isnan(b)]
+    free, kept = int((b > 0.0).sum()), int((b >= d_sm).sum())
+    return {
+        "n_scenarios": int(b.size),
+        "collision_free_rate": _rate(free, b.size),
+        "collision_free_rate_ci95": wilson_interval(free, b.size),
+        "margin_kept_rate": _rate(kept, b.size),
+        "margin_kept_rate_ci95": wilson_interval(kept, b.size),
+        "n_slack_at_least_1s": int((slack >= SLACK_AVOIDABLE_S).sum()),
+    }
+
+
+def _against_bound(cols: dict[str, np.ndarray]) -> dict[str, Any]:
+    """One algorithm's runs on the encounters the bound keeps contact-free: the share it
+    keeps contact-free too, and its collisions where the bound had a second of slack."""
+    done = ~cols["excluded"] & ~cols["failed"]
+    avoidable = done & (cols["bound_min_separation_m"] > 0.0)
+    n, free = int(avoidable.sum()), int((avoidable & ~cols["collided"]).sum())
+    slack = done & (cols["bound_slack_s"] >= SLACK_AVOIDABLE_S)
+    return {
+        "n_avoidable": n,
+        "avoided_of_avoidable": _rate(free, n),
+        "avoided_of_avoidable_ci95": wilson_interval(free, n),
+        "collided_with_slack_1s": int((slack & cols["collided"]).sum()),
     }
 
 
@@ -163,6 +199,9 @@ def summarise(
     names = [a.value for a in spec.algorithms]
     cols = {a: _columns(table.filter(pc.equal(table.column("algorithm"), a))) for a in names}
     per = {name: _algorithm(cols[name]) for name in names}
+    if spec.bound:
+        for name in names:
+            per[name].update(_against_bound(cols[name]))
     primary = per[names[0]]
     n_draws = primary["n_scenarios"] + primary["n_rejected_draws"]
     return {
@@ -182,4 +221,6 @@ def summarise(
         "algorithms": per,
         "pairs": [_pair(a, b, cols[a], cols[b]) for a, b in itertools.combinations(names, 2)],
         "failures": _failures(table),
-    }
+        **({"bound": _bound(cols[names[0]], spec.base.guidance.safety_margin_m)}
+           if spec.bound else {}),
+    }  # fmt: skip

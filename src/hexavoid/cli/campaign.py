@@ -58,12 +58,17 @@ __all__ = ["command"]
     default=None,
     help="Scenarios per task [default: sized to about 2 s of work].",
 )
+@click.option(
+    "--bound",
+    is_flag=True,
+    help="Add each encounter's avoidability bound to its rows (as bound = true in the spec).",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("--no-progress", is_flag=True, help="No progress bar or progress lines.")
 def command(
     spec: str, n: int | None, seed: int | None, workers: int | None, scheduler: str | None,
     out: Path | None, sets: tuple[str, ...], force: bool, repair: bool, batch_size: int | None,
-    no_plots: bool, no_progress: bool,
+    bound: bool, no_plots: bool, no_progress: bool,
 ) -> None:  # fmt: skip
     """Run the campaign SPEC (a TOML file or a built-in name: sim3).
 
@@ -73,7 +78,7 @@ def command(
     from hexavoid.campaign.runner import run_campaign  # here: the other commands start faster
     from hexavoid.campaign.spec import load_campaign_spec
 
-    cs = load_campaign_spec(spec, list(sets))
+    cs = load_campaign_spec(spec, [*sets, *(["bound=true"] if bound else [])])
     out = out or default_out(cs.name)
     with ExitStack() as stack:
         # matplotlib is imported in a process of its own while the campaign runs

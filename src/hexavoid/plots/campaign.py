@@ -95,9 +95,56 @@ def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
     save_figure(fig, path)
 
 
+SLACK_BINS_S = (0.0, 0.5, 1.0, 1.5, 2.0)  # the bins of the slack; 2.0 (the most) is its own
+
+
+def _bound(store: CampaignStore, n: int, path: Path) -> None:
+    """Against the avoidability bound: each algorithm's contact-free share by the bound's slack
+    (NaN: nothing escapes; 2 s: the most it says, the flight without avoidance never touching
+    among them), and each run's minimum separation against the bound's."""
+    spec = store.spec
+    table = store.read(["collided", "min_separation_m", "bound_min_separation_m",
+                        "bound_slack_s", "excluded", "error"], n)  # fmt: skip
+    fig = new_figure(12.0, 4.2, left_in=0.75, wspace=0.25, top_in=0.45)
+    share_ax, sep_ax = fig.subplots(1, 2)
+    ranges = [f"[{a:g}, {b:g})" for a, b in zip(SLACK_BINS_S[:-1], SLACK_BINS_S[1:], strict=True)]
+    labels = ["none escapes", *ranges, "2 or more"]
+    width = 0.8 / len(spec.algorithms)
+    top = 0.0
+    for k, algo in enumerate(a.value for a in spec.algorithms):
+        sub = table.filter(pc.equal(table.column("algorithm"), algo))
+        sub = sub.filter(pc.and_(pc.invert(sub.column("excluded").fill_null(False)),
+                                 pc.is_null(sub.column("error"))))  # fmt: skip
+        slack = sub.column("bound_slack_s").to_numpy(zero_copy_only=False)
+        free = ~sub.column("collided").fill_null(True).to_numpy(zero_copy_only=False)
+        which = np.where(np.isnan(slack), 0, np.searchsorted(SLACK_BINS_S, slack, "right"))
+        which = np.where(slack >= SLACK_BINS_S[-1], len(labels) - 1, which)
+        counts = np.bincount(which, minlength=len(labels))
+        shares = np.bincount(which, weights=free, minlength=len(labels)) / np.maximum(counts, 1)
+        colour = RUN_COLORS[k % len(RUN_COLORS)]
+        share_ax.bar(np.arange(len(labels)) + (k - (len(spec.algorithms) - 1) / 2) * width,
+                     shares, width, color=colour, label=algo)  # fmt: skip
+        bound = sub.column("bound_min_separation_m").to_numpy(zero_copy_only=False)
+        achieved = sub.column("min_separation_m").to_numpy(zero_copy_only=False)
+        sep_ax.scatter(bound, achieved, s=6, color=colour, alpha=0.5, label=algo)
+        top = max(top, float(np.nanmax(bound, initial=0.0)))
+    share_ax.set_xticks(np.arange(len(labels)), labels, fontsize=8)
+    share_ax.set_xlabel("bound's slack [s]")
+    share_ax.set_ylabel("contact-free share")
+    share_ax.set_ylim(0.0, 1.0)
+    share_ax.legend(loc="upper left")
+    sep_ax.plot([0.0, top], [0.0, top], color="k", linewidth=1.0, label="the bound")
+    draw_safety_margin(sep_ax, spec.base.guidance.safety_margin_m)
+    sep_ax.set_xlabel("bound's minimum distance [m]")
+    sep_ax.set_ylabel("achieved minimum distance [m]")
+    sep_ax.legend(loc="upper left")
+    save_figure(fig, path)
+
+
 def plot_campaign(out: Path) -> list[Path]:
-    """Write ``out/figures/separation_all.png`` and ``min_separation.png`` for the
-    campaign in ``out`` (after :func:`hexavoid.campaign.runner.run_campaign`)."""
+    """Write ``out/figures/separation_all.png`` and ``min_separation.png`` (and ``bound.png``
+    when the campaign has the bound) for the campaign in ``out`` (after
+    :func:`hexavoid.campaign.runner.run_campaign`)."""
     store = CampaignStore.existing(out)
     try:
         n = int(json.loads((out / "summary.json").read_text(encoding="utf-8"))["n_requested"])
@@ -108,4 +155,7 @@ def plot_campaign(out: Path) -> list[Path]:
         (partial(_separation_vs_time, store, n), fig_dir / FIGURES[0]),
         (partial(_min_separation, store, n), fig_dir / FIGURES[1]),
     ]
-    return render(jobs, costs=[2.5, 1.0])  # drawing times relative to each other, on sim3
+    if store.spec.bound:
+        jobs.append((partial(_bound, store, n), fig_dir / FIGURES[2]))
+    costs = [2.5, 1.0, 1.0][: len(jobs)]  # drawing times relative to each other, on sim3
+    return render(jobs, costs=costs)

@@ -36,6 +36,7 @@ __all__ = [
     "Sighting",
     "sighting_of",
     "loop_inputs",
+    "flight_params",
 ]
 
 
@@ -168,6 +169,13 @@ _NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
 _NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0)
 
 
+def flight_params(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(veh, ctl, B, B_pinv)``: the vehicle, its controller (the speed limit included) and
+    the allocation matrix and its inverse, as the 100 Hz loop takes them."""
+    return (pack_vehicle(sc.vehicle), pack_controller(sc.controller, sc.guidance.speed_limit_mps),
+            allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
+
+
 def loop_inputs(
     sc: Scenario, world: World, nominal: Nominal | None = None, sighting: Sighting | None = None
 ) -> LoopInputs:
@@ -184,8 +192,7 @@ def loop_inputs(
     x[8] = math.radians(sc.uav.yaw_deg)
     if sighting is not None and sighting.depends_on != _sighting_dependencies(sc):
         raise ValueError("the sighting was made of other obstacles, or by another LiDAR")
-    vehicle = (pack_vehicle(sc.vehicle), pack_controller(sc.controller, gp.speed_limit_mps),
-               allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
+    vehicle = flight_params(sc)
     if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):
         raise ValueError("the nominal flight was flown by another vehicle or controller")
     return LoopInputs(
