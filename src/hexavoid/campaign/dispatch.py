@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
@@ -56,7 +56,7 @@ class Backend:
 
     executor: Executor
     slots: int
-    renew: Any = None  # () -> Executor
+    renew: Callable[[], Executor] | None = None
     died: tuple[type[BaseException], ...] = field(default=())
 
 
@@ -207,6 +207,7 @@ def execute(
                         store_table(fut.result(), len(chunk))
                     else:
                         suspects.append(chunk)
+                assert backend.renew is not None  # only a local pool breaks
                 backend.renew()
     except BaseException:
         for fut in pending:
