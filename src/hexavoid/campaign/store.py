@@ -296,9 +296,9 @@ class CampaignStore:
 
         columns = list(dict.fromkeys(["index", "algorithm", *columns]))
         recorded = {r.file for r in self.records}
-        problems = [Problem(name, "appeared while the campaign ran") for name in
-                    sorted(os.listdir(self.runs_dir)) if not name.startswith(".")
-                    and name not in recorded]  # fmt: skip
+        names = sorted(os.listdir(self.runs_dir)) if self.runs_dir.is_dir() else []
+        problems = [Problem(name, "appeared while the campaign ran") for name in names
+                    if not name.startswith(".") and name not in recorded]  # fmt: skip
         tables = [pa.Table.from_batches([], SCHEMA).select(columns)]
         for record in self.records:
             path = self.runs_dir / record.file
