@@ -45,9 +45,11 @@ MUTANTS_ARGS ?=
 mutants: $(VENV)/.dev
 	$(BIN)/python tools/mutants.py -j 2 --baseline $(MUTANTS_ARGS)
 
-# numba's on-disk cache does not notice an edit of a compiled function in another module
+# frees the disk the compiled kernels take (no stale kernel can load: hexavoid keys numba's
+# cache on the sources' fingerprint, hexavoid/jit.py)
 clean-jit:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+	find src -type d -name 'kernels-*' -prune -exec rm -rf {} +
 
 clean: clean-jit
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache

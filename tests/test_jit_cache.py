@@ -53,9 +53,10 @@ def _check(proc: subprocess.CompletedProcess[str], src: Path) -> None:
     assert "Traceback" not in proc.stderr
     got = json.loads(proc.stdout.splitlines()[-1])
     assert got["module"].startswith(str(src))  # the copy ran, not the tree
-    assert Path(got["folder"]).name.startswith("hexavoid-numba-")
+    folder = Path(got["folder"])
+    assert folder.parent.name.startswith("hexavoid-numba-") and folder.name.startswith("kernels-")
     assert any(f.endswith(".nbi") for f in got["files"])  # numba cached there
-    assert not Path(got["folder"]).exists()  # removed when the process ended
+    assert not folder.parent.exists()  # removed when the process ended
 
 
 def test_every_cache_folder_blocked_by_a_file(tmp_path: Path) -> None:
@@ -92,3 +93,39 @@ def test_a_read_only_install_and_home(tmp_path: Path) -> None:
                           text=True, timeout=300, env={**env, "SCRIPT": _SCRIPT},
                           check=False)  # fmt: skip
     _check(proc, mnt / "src")
+
+
+_VELOCITY = """
+import json, numba, numpy as np
+from hexavoid.vehicle.dynamics import velocity_ned
+x = np.zeros(12)
+x[3] = 1.0  # 1 m/s forward, level: 1 m/s north
+print(json.dumps({"v": velocity_ned(x).tolist(), "folder": numba.config.CACHE_DIR}))
+"""
+
+
+def test_an_edited_callee_in_another_module_is_compiled_again(tmp_path: Path) -> None:
+    """``velocity_ned`` (vehicle/dynamics.py) calls ``ned_from_body`` (frames.py). numba's
+    own cache would load the kernel compiled before ``frames.py`` was edited; the cache
+    keyed on the sources' fingerprint compiles it again, in a new folder."""
+    src = _copy_package(tmp_path)
+    env = _env(src, tmp_path / "home", None)
+
+    def run() -> dict[str, object]:
+        proc = subprocess.run([sys.executable, "-c", _VELOCITY], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+        out: dict[str, object] = json.loads(proc.stdout)
+        return out
+
+    first, again = run(), run()
+    assert first == again and first["v"] == [1.0, 0.0, 0.0]
+    frames = src / "hexavoid" / "frames.py"
+    text = frames.read_text()
+    edited = text.replace(
+        "c[0] * x + c[3] * y + c[6] * z,", "2.0 * (c[0] * x + c[3] * y + c[6] * z),"
+    )
+    assert edited != text
+    frames.write_text(edited)
+    after = run()
+    assert after["v"] == [2.0, 0.0, 0.0]
+    assert after["folder"] != first["folder"] and not Path(str(first["folder"])).exists()

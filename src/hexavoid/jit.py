@@ -10,12 +10,17 @@ Compiled code uses numpy's error model: a division by zero gives inf or NaN, as 
 instead of raising, so that the hot loops carry no zero test before every division; the
 loop's divergence check catches any non-finite state.
 
-numba caches where it can write: ``NUMBA_CACHE_DIR``, else the package's ``__pycache__``
-folders, else the user's cache folder (``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``), each
-tried by writing a file there; where none can be written it refuses to decorate at all
-(RuntimeError, "no locator available"). Then, before anything is decorated, this module
-points ``NUMBA_CACHE_DIR`` at a fresh temporary folder, for this process and the processes
-it starts, removed when it exits, and says so once on stderr.
+numba's cache knows a kernel's own source file, not the modules it calls: after an edit of a
+callee in another module it would load the stale machine code. So the kernels are cached in a
+folder keyed by the fingerprint of the whole package's sources
+(:func:`hexavoid.fingerprint.code_fingerprint`): ``<base>/kernels-<16 hex>``, where ``<base>``
+is ``NUMBA_CACHE_DIR`` or else the package's ``__pycache__``, or where that cannot be
+written the user's cache folder (``$XDG_CACHE_HOME/hexavoid`` or ``~/.cache/hexavoid``). Any
+edit of the sources starts a new folder (a cold compile); in the package's own
+``__pycache__`` the folders of other fingerprints are removed (a shared folder may serve
+other installations). Where neither can be written, a fresh temporary folder is the base,
+for this process and the processes it starts, removed when it exits, and that is said once
+on stderr.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import numba
 import numpy as np
 
 from hexavoid.errors import UserError
+from hexavoid.fingerprint import code_fingerprint
 
 __all__ = ["njit", "njit_inline", "jit_enabled", "copy_into", "fill_nan", "load_numba_target"]
 
@@ -42,8 +48,7 @@ TEMPORARY_CACHE_NOTE = (
 )
 
 
-def _probe() -> None:
-    """Decorated with ``cache=True`` only to learn whether numba finds a cache folder."""
+_KEY_PREFIX = "kernels-"
 
 
 def _remove(path: str, owner: int) -> None:
@@ -51,25 +56,48 @@ def _remove(path: str, owner: int) -> None:
         shutil.rmtree(path, ignore_errors=True)
 
 
-def _ensure_cache_folder() -> None:
-    """A temporary ``NUMBA_CACHE_DIR`` when numba can write no cache folder (module doc)."""
+def _writable(folder: str) -> bool:
     try:
-        numba.njit(cache=True)(_probe)
-    except RuntimeError as err:
-        if "no locator available" not in str(err):
-            raise
+        os.makedirs(folder, exist_ok=True)
+        probe = os.path.join(folder, f".probe-{os.getpid()}")
+        with open(probe, "wb"):
+            pass
+        os.unlink(probe)
+    except OSError:
+        return False
+    return True
+
+
+def _use_keyed_cache() -> None:
+    """Point numba's cache at this fingerprint's folder (module doc). ``NUMBA_CACHE_DIR`` is
+    set to it too: numba reads its configuration from the environment again as it compiles,
+    and the processes this one starts then use the same folder."""
+    key = _KEY_PREFIX + code_fingerprint()[:16]
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given and os.path.basename(given.rstrip(os.sep)).startswith(_KEY_PREFIX):
+        given = os.path.dirname(given.rstrip(os.sep))  # set by a process like this one
+    user = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    own = os.path.join(os.path.dirname(__file__), "__pycache__")
+    base = next((b for b in (given or own, os.path.join(user, "hexavoid"))
+                 if _writable(os.path.join(b, key))), "")  # fmt: skip
+    if not base:
         try:
-            path = tempfile.mkdtemp(prefix="hexavoid-numba-")
-        except OSError as tmp_err:
+            base = tempfile.mkdtemp(prefix="hexavoid-numba-")
+        except OSError as err:
             raise UserError(f"no numba cache folder can be written, nor a temporary one "
-                            f"({tmp_err.strerror or tmp_err}): set NUMBA_CACHE_DIR to a "
-                            f"writable folder") from None  # fmt: skip
-        numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"] = path  # type: ignore[attr-defined]
-        atexit.register(_remove, path, os.getpid())
-        print(TEMPORARY_CACHE_NOTE.format(path=path), file=sys.stderr)
+                            f"({err.strerror or err}): set NUMBA_CACHE_DIR to a writable "
+                            f"folder") from None  # fmt: skip
+        atexit.register(_remove, base, os.getpid())
+        print(TEMPORARY_CACHE_NOTE.format(path=base), file=sys.stderr)
+        os.makedirs(os.path.join(base, key))
+    for old in os.listdir(base) if base == own else []:  # other sources': never loaded again
+        if old.startswith(_KEY_PREFIX) and old != key:
+            shutil.rmtree(os.path.join(base, old), ignore_errors=True)
+    folder = os.path.join(base, key)
+    numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"] = folder  # type: ignore[attr-defined]
 
 
-_ensure_cache_folder()
+_use_keyed_cache()
 
 
 def njit(fn: F) -> F:

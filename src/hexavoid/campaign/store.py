@@ -20,8 +20,6 @@ campaign's start, which its workers wait for, does not need them.
 from __future__ import annotations
 
 import contextlib
-import functools
-import hashlib
 import json
 import os
 import re
@@ -37,11 +35,12 @@ from hexavoid.campaign import ledger
 from hexavoid.campaign.ledger import LEDGER, BatchRecord, Problem
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.errors import UserError
+from hexavoid.fingerprint import code_fingerprint
 from hexavoid.outdir import folder_kind, refuse_links, writer_id
 from hexavoid.sim.output import write_json
 from hexavoid.validation import format_validation_error
 
-__all__ = ["SCHEMA", "CampaignStore", "FIGURES", "SET_ASIDE", "code_fingerprint"]
+__all__ = ["SCHEMA", "CampaignStore", "FIGURES", "SET_ASIDE"]
 
 _F, _I, _B, _S = pa.float64(), pa.int64(), pa.bool_(), pa.string()
 # One row per (scenario index, algorithm): the draw, the run's outcome, its timing.
@@ -87,17 +86,6 @@ def _first_difference(a: Any, b: Any, path: str = "") -> str:
             if a.get(key) != b.get(key):
                 return _first_difference(a.get(key), b.get(key), f"{path}.{key}".lstrip("."))
     return f"{path}: {a!r} != {b!r}"
-
-
-@functools.cache
-def code_fingerprint() -> str:
-    """SHA-256 of this installation's hexavoid sources and built-in scenarios: rows written by
-    other code are not resumed into a campaign (they would mix two versions' results)."""
-    root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for path in sorted([*root.rglob("*.py"), *root.rglob("*.toml")]):
-        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
 
 
 def _spec_json(spec: CampaignSpec) -> dict[str, Any]:
