@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -81,8 +82,9 @@ def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sep = np.sort(sub.column("min_separation_m").drop_null().to_numpy())
         if sep.size:  # widths and dashes keep identical curves apart
-            style = {"color": RUN_COLORS[k % len(RUN_COLORS)], "linewidth": 3.0 - 0.8 * (k % 3),
-                     "linestyle": ("-", "--", ":")[k % 3]}  # fmt: skip
+            style: dict[str, Any] = {"color": RUN_COLORS[k % len(RUN_COLORS)],
+                                     "linewidth": 3.0 - 0.8 * (k % 3),
+                                     "linestyle": ("-", "--", ":")[k % 3]}  # fmt: skip
             ax.step(sep, np.arange(1, sep.size + 1) / sep.size, where="post",
                     label=f"{algo} (n = {sep.size})", **style)  # fmt: skip
     d_sm = spec.base.guidance.safety_margin_m

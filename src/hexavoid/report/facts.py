@@ -33,7 +33,7 @@ class TraceFacts:
         if t_s is None:
             return None
         t = self.result.trace["t_s"]
-        return int(min(np.searchsorted(t, t_s - 1e-9), t.size - 1))
+        return min(int(np.searchsorted(t, t_s - 1e-9)), t.size - 1)
 
     def vec(self, prefix: str, names: tuple[str, str, str], t_s: float | None) -> np.ndarray:
         k = self.row(t_s)

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hexavoid.jit import njit
+
+if TYPE_CHECKING:  # the trace module imports this one
+    from hexavoid.sim.trace import Trace
 
 __all__ = ["ExitStatus", "SimResult", "TRACE_COLUMNS"]
 
@@ -92,7 +94,7 @@ class SimResult:
     algorithm: str
     profile: str
     exit_status: ExitStatus
-    trace: Mapping[str, np.ndarray]
+    trace: Trace
     safety_margin_m: float
     goal_tolerance_m: float
     goal_speed_mps: float

@@ -87,6 +87,34 @@ class Scenario(Model):
         check_scenario(self, DEFAULT_POINT_SPACING_M)  # ValueError beyond a documented limit
         return self
 
+    def with_(self, **changes: Any) -> Scenario:
+        """A copy with ``changes`` made and validated as a scenario file's fields are. Keys are
+        dotted field paths, list items by index: ``sc.with_(duration_s=5.0)``,
+        ``sc.with_(**{"guidance.algorithm": "baseline", "obstacles.0.radius_m": 1.5})``.
+        Raises :class:`ScenarioError` (one line naming the field) for an unknown field or a
+        bad value, as ``--set`` does."""
+        data = self.model_dump()
+        for key, value in changes.items():
+            node: Any = data
+            parts = key.split(".")
+            for depth, part in enumerate(parts):
+                if isinstance(node, list):
+                    if not (part.isdecimal() and int(part) < len(node)):
+                        raise ScenarioError(f"{key}: no element {part!r}")
+                    index: Any = int(part)
+                elif isinstance(node, dict) and part in node:
+                    index = part
+                else:
+                    raise ScenarioError(f"{key}: no such field {part!r}")
+                if depth == len(parts) - 1:
+                    node[index] = value
+                else:
+                    node = node[index]
+        try:
+            return Scenario.model_validate(data)
+        except ValidationError as err:
+            raise ScenarioError(format_validation_error(err)) from None
+
     @property
     def steps_per_frame(self) -> int:
         """100 Hz steps per LiDAR frame."""

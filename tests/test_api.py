@@ -1,0 +1,56 @@
+"""The public Python API: ``import hexavoid`` and its lazily loaded names."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import hexavoid
+from hexavoid.sim.scenario import ScenarioError, load_scenario
+
+GOLDEN = Path(__file__).parent / "data" / "golden"
+
+
+def test_the_one_liner_prints_the_golden_separation() -> None:
+    code = ("import hexavoid; r = hexavoid.simulate(hexavoid.load_scenario('sim2')); "
+            "print(r.summary['min_separation_m'])")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, check=True)  # fmt: skip
+    golden = json.loads((GOLDEN / "sim2-proposed.json").read_text())["min_separation_m"]
+    assert float(done.stdout.split()[-1]) == pytest.approx(golden, abs=1e-6)
+
+
+def test_importing_the_package_loads_no_kernels_and_no_arrow() -> None:
+    code = (
+        "import sys, hexavoid; hexavoid.__version__; "
+        "print(sorted(m for m in ('numba', 'pyarrow', 'matplotlib') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)  # fmt: skip
+    assert done.stdout.strip() == "[]"
+    assert hexavoid.__version__ == hexavoid.__getattr__("__version__")
+    assert set(hexavoid.__all__) <= set(dir(hexavoid))
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        hexavoid.nothing  # noqa: B018
+    assert (Path(hexavoid.__file__).parent / "py.typed").is_file()
+
+
+def test_with_changes_fields_as_set_does_and_refuses_what_it_refuses() -> None:
+    sc = hexavoid.load_scenario("sim2")
+    changed = sc.with_(**{"guidance.algorithm": "baseline", "obstacles.0.radius_m": 1.5,
+                          "duration_s": 10.0})  # fmt: skip
+    sets = ["guidance.algorithm=baseline", "obstacles.0.radius_m=1.5", "duration_s=10.0"]
+    assert changed == load_scenario("sim2", sets)
+    assert sc.guidance.algorithm.value == "proposed"  # the original is unchanged (frozen)
+    for changes, needle in (
+        ({"guidance.safety_margin_m": -1.0}, "guidance.safety_margin_m: Input should be greater"),
+        ({"guidance.bogus": 1}, "guidance.bogus: no such field 'bogus'"),
+        ({"obstacles.3.radius_m": 1.0}, "obstacles.3.radius_m: no element '3'"),
+        ({"duration_s": 1e12}, "duration_s"),
+    ):
+        with pytest.raises(ScenarioError, match=needle):
+            sc.with_(**changes)
