@@ -54,3 +54,14 @@ def test_with_changes_fields_as_set_does_and_refuses_what_it_refuses() -> None:
     ):
         with pytest.raises(ScenarioError, match=needle):
             sc.with_(**changes)
+
+
+def test_the_readme_python_examples_run(tmp_path: Path) -> None:
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    blocks = [b.split("```", 1)[0] for b in readme.split("```python\n")[1:]]
+    assert len(blocks) >= 2
+    for block in blocks:
+        done = subprocess.run([sys.executable, "-c", block], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=300, check=False)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        assert done.stdout.strip(), block

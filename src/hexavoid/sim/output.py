@@ -67,10 +67,9 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
 
 def write_trace(path: Path, result: SimResult) -> None:
     """Write the run's 100 Hz trace as Parquet, atomically."""
-    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.table(dict(result.trace))
+    table = result.to_arrow()
     with _atomic(path) as tmp:
         pq.write_table(table, tmp)
 

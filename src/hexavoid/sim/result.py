@@ -11,7 +11,9 @@ import numpy as np
 
 from hexavoid.jit import njit
 
-if TYPE_CHECKING:  # the trace module imports this one
+if TYPE_CHECKING:  # the trace module imports this one; pyarrow only when it is asked for
+    import pyarrow as pa
+
     from hexavoid.sim.trace import Trace
 
 __all__ = ["ExitStatus", "SimResult", "TRACE_COLUMNS"]
@@ -108,6 +110,13 @@ class SimResult:
 
     def __post_init__(self) -> None:
         self.summary = self._summarise()
+
+    def to_arrow(self) -> pa.Table:
+        """The 100 Hz trace as a pyarrow table, one column per :data:`TRACE_COLUMNS` entry in
+        its units (``t_s`` [s], ``x_ned_m`` [m, NED], ...); ``.to_pandas()`` makes it a frame."""
+        import pyarrow as pa
+
+        return pa.table(dict(self.trace))
 
     def _summarise(self) -> dict[str, Any]:
         tr = self.trace
