@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= paper-out
 
-.PHONY: paper test lint typecheck unit bench mutants clean clean-jit
+.PHONY: paper test lint typecheck unit suite bench mutants clean clean-jit
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -31,9 +31,12 @@ typecheck: $(VENV)/.dev
 	$(BIN)/mypy
 
 unit: $(VENV)/.dev
+	$(BIN)/pytest -m "not slow"
+
+suite: $(VENV)/.dev
 	$(BIN)/pytest
 
-test: lint typecheck unit
+test: lint typecheck suite
 
 bench: $(VENV)/.installed
 	$(BIN)/hexavoid bench

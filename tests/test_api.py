@@ -15,6 +15,7 @@ from hexavoid.sim.scenario import ScenarioError, load_scenario
 GOLDEN = Path(__file__).parent / "data" / "golden"
 
 
+@pytest.mark.slow
 def test_the_one_liner_prints_the_golden_separation() -> None:
     code = ("import hexavoid; r = hexavoid.simulate(hexavoid.load_scenario('sim2')); "
             "print(r.summary['min_separation_m'])")  # fmt: skip
@@ -56,6 +57,7 @@ def test_with_changes_fields_as_set_does_and_refuses_what_it_refuses() -> None:
             sc.with_(**changes)
 
 
+@pytest.mark.slow
 def test_the_readme_python_examples_run(tmp_path: Path) -> None:
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     blocks = [b.split("```", 1)[0] for b in readme.split("```python\n")[1:]]

@@ -72,6 +72,7 @@ def test_rotorpy_comparison_is_null_without_the_extra() -> None:
         assert r is not None and r["rotorpy_s_per_sim_s"] > 0.0
 
 
+@pytest.mark.slow
 def test_bench_json_document_and_table(capsys: pytest.CaptureFixture[str]) -> None:
     """The whole bench at tiny sizes: a fresh 2-scenario campaign on the process pool and the
     reference path in a NUMBA_DISABLE_JIT=1 subprocess included."""
@@ -109,6 +110,7 @@ def test_bench_json_document_and_table(capsys: pytest.CaptureFixture[str]) -> No
     assert doc["machine"]["cpu"] in text and "150 points" in text and "not timed" in text
 
 
+@pytest.mark.slow
 def test_the_commands_are_timed_in_fresh_processes() -> None:
     """Real ``python -m hexavoid.cli`` processes; the cold run is left out (it compiles)."""
     walls = command_walls(mc_n=2, cold=False)

@@ -57,6 +57,7 @@ def _measured(sets: list[str]) -> dict[str, int]:
     ],
     ids=["steps", "points"],
 )
+@pytest.mark.slow
 def test_the_estimate_is_within_a_factor_2_of_what_a_run_allocates(sets: list[str]) -> None:
     m = _measured(sets)
     estimate = run_bytes(m["steps"], m["frames"], m["points"])

@@ -58,6 +58,7 @@ def test_two_workers_give_the_same_rows(spec, reference, tmp_path):
     assert _rows(tmp_path) == _rows(reference[0])
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_same_rows(spec, reference, tmp_path):
     distributed = pytest.importorskip("distributed")
     cluster = distributed.LocalCluster(host="127.0.0.1", processes=True, n_workers=2,
@@ -123,6 +124,7 @@ def test_runs_that_raise_are_recorded_and_the_campaign_goes_on(tmp_path):
     assert table.column("l_p_m").null_count == 4  # nothing was drawn
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_gives_the_uninterrupted_rows(spec, reference, tmp_path):
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "hexavoid.cli", "campaign", "sim3", "--n", "10", "--seed",
@@ -161,6 +163,7 @@ def _gone(pid: int) -> bool:
         return True
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the kernel's parent-death signal")
 def test_workers_end_when_the_campaign_process_is_killed(tmp_path):
     """SIGKILL to the campaign's process alone (not its group): its workers do not linger."""
@@ -207,6 +210,7 @@ print(json.dumps(said))
 """
 
 
+@pytest.mark.slow
 def test_workers_fork_from_here_unless_another_thread_runs(tmp_path):
     """In a fresh interpreter (this one may run Dask's thread): the workers are its children,
     and with another thread running they are the fork server's; the rows are the same."""

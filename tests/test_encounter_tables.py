@@ -140,6 +140,7 @@ def test_workers_get_the_rows_not_the_path(original: Path, tmp_path: Path) -> No
           ["index", *OBSTACLE_COLUMNS, "min_separation_m", "collided", "separation_m"])  # fmt: skip
 
 
+@pytest.mark.slow
 def test_dask_workers_get_the_rows_not_the_path(original: Path, tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     path = tmp_path / "encounters.parquet"

@@ -189,6 +189,7 @@ def test_a_held_folder_is_refused_naming_its_holder(capsys, copy):  # type: igno
     assert main(_cli(copy)) == 0
 
 
+@pytest.mark.slow
 def test_two_campaigns_started_together_leave_the_clean_rows(clean, tmp_path):  # type: ignore[no-untyped-def]
     out = tmp_path / "c"
     argv = _subprocess(_cli(out, "--workers", "1", "--batch-size", "1"))
@@ -203,6 +204,7 @@ def test_two_campaigns_started_together_leave_the_clean_rows(clean, tmp_path):  
     assert _rows(out) == _rows(clean)  # no row twice, none missing
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_campaign_is_replaced(clean, tmp_path):  # type: ignore[no-untyped-def]
     out = tmp_path / "c"
     proc = subprocess.Popen(_subprocess(_cli(out, "--workers", "2", "--batch-size", "1")),
@@ -235,6 +237,7 @@ def _kills_its_worker_on_3(spec, seed, indices):  # type: ignore[no-untyped-def]
     return run_batch(spec, seed, indices)
 
 
+@pytest.mark.slow
 def test_a_scenario_that_kills_every_worker_is_isolated_and_recorded(clean, tmp_path):  # type: ignore[no-untyped-def]
     import numpy as np
 
@@ -283,6 +286,7 @@ def babbling_peer() -> Iterator[str]:
 
 @pytest.mark.parametrize(("peer", "needle"), [("silent_peer", "no answer within"),
                                               ("babbling_peer", "")])  # fmt: skip
+@pytest.mark.slow
 def test_a_scheduler_that_never_answers_or_babbles_is_exit_2(request, tmp_path, peer, needle):  # type: ignore[no-untyped-def]
     address = request.getfixturevalue(peer)
     args = ["campaign", "sim3", "--n", "2", "--scheduler", address, "--out",

@@ -59,6 +59,7 @@ def _check(proc: subprocess.CompletedProcess[str], src: Path) -> None:
     assert not folder.parent.exists()  # removed when the process ended
 
 
+@pytest.mark.slow
 def test_every_cache_folder_blocked_by_a_file(tmp_path: Path) -> None:
     src = _copy_package(tmp_path)
     (src / "hexavoid" / "__pycache__").write_text("")  # no __pycache__ folder can be made
@@ -78,6 +79,7 @@ def _can_mount_privately() -> bool:
     return probe.returncode == 0
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _can_mount_privately(), reason="needs root and a private mount namespace")
 def test_a_read_only_install_and_home(tmp_path: Path) -> None:
     """The package and the home on a read-only file system: writes fail with EROFS even for
@@ -104,6 +106,7 @@ print(json.dumps({"v": velocity_ned(x).tolist(), "folder": numba.config.CACHE_DI
 """
 
 
+@pytest.mark.slow
 def test_an_edited_callee_in_another_module_is_compiled_again(tmp_path: Path) -> None:
     """``velocity_ned`` (vehicle/dynamics.py) calls ``ned_from_body`` (frames.py). numba's
     own cache would load the kernel compiled before ``frames.py`` was edited; the cache

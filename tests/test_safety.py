@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 SCRIPT = """
 import sys
 from hexavoid.cli import main
@@ -23,6 +25,7 @@ def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_code_in_a_scenario_is_data_and_outputs_stay_under_out(tmp_path: Path) -> None:
     canary = tmp_path / "pwned"
     evil = tmp_path / "evil.toml"
@@ -41,6 +44,7 @@ def test_code_in_a_scenario_is_data_and_outputs_stay_under_out(tmp_path: Path) -
     assert written == [".hexavoid.lock", "summary.json", "trace.parquet"]
 
 
+@pytest.mark.slow
 def test_a_local_campaign_never_loads_the_dask_client(tmp_path: Path) -> None:
     proc = _run(["campaign", "sim3", "--n", "2", "--workers", "1", "--out",
                  str(tmp_path / "c"), "--no-plots", "--no-progress",
@@ -58,6 +62,7 @@ def _small_files(limit_bytes: int) -> None:
     resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
 
 
+@pytest.mark.slow
 def test_a_write_that_fails_midway_is_one_clear_line(tmp_path: Path) -> None:
     """A real write refused by the kernel while the campaign stores its first batch."""
     out = tmp_path / "c"

@@ -33,6 +33,7 @@ print(json.dumps({name: [len(k.stats.cache_hits), len(k.stats.cache_misses)]
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not jit_enabled(), reason="compiles")
 def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
@@ -53,6 +54,7 @@ def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
     assert json.loads(again.stdout.strip().splitlines()[-1])["run_frames"] == hit
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not jit_enabled(), reason="compiles")
 def test_a_helper_that_fails_only_costs_time(tmp_path: Path) -> None:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
@@ -81,6 +83,7 @@ print(before, simulate(load_scenario("sim1")).summary["min_separation_m"],
 """
 
 
+@pytest.mark.slow
 def test_the_warm_up_keeps_scipy_linalg_out_and_importable() -> None:
     run = subprocess.run([sys.executable, "-c", _SCIPY_PROBE], capture_output=True, text=True,
                          check=True, timeout=600)  # fmt: skip
