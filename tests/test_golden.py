@@ -33,6 +33,8 @@ CASES = {
     "sim2-proposed": ("sim2", []),
     "sim2-baseline": ("sim2", ["guidance.algorithm=baseline"]),
     "sim2-none": ("sim2", ["guidance.algorithm=none"]),
+    "sim1-robust": ("sim1", ["guidance.algorithm=robust"]),
+    "sim2-robust": ("sim2", ["guidance.algorithm=robust"]),
 }
 VOLATILE = {"wall_time_s"}
 

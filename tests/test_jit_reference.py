@@ -1,9 +1,9 @@
 """The compiled hot path against its reference: the same source run as plain Python.
 
 A subprocess with ``NUMBA_DISABLE_JIT=1`` runs :func:`pieces` (the 100 Hz inner loop, the
-farthest pair of a 2000-point cloud and Sim I cut to 3.5 s, which covers the first detection
-at 2.4 s and the first avoidance decisions) and writes what it got; this process runs the
-same function compiled and compares.
+farthest pair of a 2000-point cloud, Sim I cut to 3.5 s, which covers the first detection
+at 2.4 s and the first avoidance decisions, and Sim II flown by ``robust`` for 6 s) and
+writes what it got; this process runs the same function compiled and compares.
 """
 
 from __future__ import annotations
@@ -51,18 +51,23 @@ def pieces() -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     i, j, d2 = farthest_pair(np.random.default_rng(7).normal(size=(2000, 3)))
     res = simulate(load_scenario("sim1", ["duration_s=3.5"]))
     summary = {k: v for k, v in res.summary.items() if k != "wall_time_s"}
+    # robust (sphere fit, its own filter start, its decision) over its first avoidance
+    rob = simulate(load_scenario("sim2", ["duration_s=6.0", "guidance.algorithm=robust"]))
+    robust_summary = {k: v for k, v in rob.summary.items() if k != "wall_time_s"}
     arrays = {
         "states": states,
         "wrenches": wrenches,
         "velocities_ned": v_ned,
         "x_end": x_end,
         **{"trace_" + k: v for k, v in res.trace.items()},
+        **{"robust_trace_" + k: v for k, v in rob.trace.items()},
     }
     scalars = {
         "ok": bool(ok),
         "pair": [int(i), int(j)],
         "d2": float(d2),
         "summary": summary,
+        "robust_summary": robust_summary,
         "jit": jit_enabled(),
     }
     return arrays, scalars
@@ -80,6 +85,7 @@ with open(sys.argv[2] + "/ref.json", "w") as f:
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not jit_enabled(), reason="this process must run the compiled path")
 def test_compiled_path_matches_the_plain_python_reference(tmp_path: Path) -> None:
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
@@ -101,6 +107,7 @@ def test_compiled_path_matches_the_plain_python_reference(tmp_path: Path) -> Non
     assert scalars["pair"] == ref["pair"]
     assert scalars["d2"] == ref["d2"]  # the same sums of squares in the same order
     assert scalars["summary"] == ref["summary"]  # every field, rounded to 1e-6 by the summary
+    assert scalars["robust_summary"] == ref["robust_summary"]
     assert set(arrays) == set(ref_arrays.files)
     for name, got in arrays.items():
         # the same IEEE operations; BLAS and libm may differ in the last bits, and the stable

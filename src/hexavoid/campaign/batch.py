@@ -19,7 +19,7 @@ from hexavoid.campaign.montecarlo import Encounter, encounter_scenario, scenario
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
 from hexavoid.guidance.options import Algorithm
-from hexavoid.sim.inputs import Nominal, Sighting
+from hexavoid.sim.inputs import Nominal, Sighting, sighting_key
 from hexavoid.sim.loop import nominal_flight, simulate_sighted
 from hexavoid.sim.result import SimResult
 
@@ -69,15 +69,20 @@ def scenario_rows(
     rows = {a: {"index": index, "algorithm": a.value, **_draw_fields(enc)} for a in spec.algorithms}
     if enc.excluded:
         return list(rows.values())
-    # the run that never avoids first: every other run sees what it saw until it avoids
-    sighting: Sighting | None = None
+    # the run that never avoids first: every other run sees what it saw until it avoids, if it
+    # measures as that run did (sighting_key); a run that measures otherwise (robust) keeps
+    # its own sighting for the runs that measure as it does
+    sightings: list[Sighting] = []
+    sighting: Sighting | None = None  # the first run's, for the bound's flight by none
     unavoided: SimResult | None = None  # the run by none, which the bound starts from
     for algo in sorted(spec.algorithms, key=lambda a: a is not Algorithm.NONE):
         row = rows[algo]
         wall0 = time.perf_counter()
         try:
-            result, seen = simulate_sighted(encounter_scenario(spec, index, enc, algo), nominal,
-                                            sighting)  # fmt: skip
+            sc = encounter_scenario(spec, index, enc, algo)
+            key = sighting_key(sc)
+            fits = next((s for s in sightings if s.depends_on == key), None)
+            result, seen = simulate_sighted(sc, nominal, fits)
             outcome = {k: result.summary[k] for k in _OUTCOME}
             outcome["separation_m"] = result.trace["separation_m"][:: spec.series_stride].astype(
                 np.float32
@@ -85,6 +90,8 @@ def scenario_rows(
         except Exception as err:  # recorded with its error; the campaign goes on
             row["error"] = _describe(err)
         else:
+            if fits is None:
+                sightings.append(seen)
             sighting = seen if sighting is None else sighting
             unavoided = result if algo is Algorithm.NONE else unavoided
             row.update(outcome)
@@ -108,6 +115,8 @@ def _bound_fields(
     ``none`` (``unavoided``; flown here when the campaign does not fly ``none``)."""
     sc = encounter_scenario(spec, index, enc, Algorithm.NONE)
     if unavoided is None:
+        if sighting is not None and sighting.depends_on != sighting_key(sc):
+            sighting = None  # measured by another model (robust's): fly it unsighted
         unavoided = simulate_sighted(sc, nominal, sighting)[0]
     b = encounter_bound(sc, unavoided)
     return {"bound_min_separation_m": b.min_separation_m, "bound_slack_s": b.slack_s}

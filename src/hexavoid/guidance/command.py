@@ -1,7 +1,8 @@
 """From a decision to the autopilot's command: desired position and yaw (Section 5, eq 25).
 
 Guidance remembers, between frames, the yaw command and the aiming point it holds
-(OPEN-POINTS 17): ``memory`` (5,) = [psi_cmd, hold_until_s, aim_x, aim_y, aim_z]. It sees
+(OPEN-POINTS 17): ``memory`` (8,) = [psi_cmd, hold_until_s, aim_x, aim_y, aim_z, and
+robust's avoiding flag, held candidate and frames decided (guidance/robust.py)]. It sees
 the UAV's own state, the LiDAR measurement and the filter track, never the true obstacle.
 """
 
@@ -12,14 +13,16 @@ import math
 import numpy as np
 
 from hexavoid.guidance.baseline import baseline_decision
-from hexavoid.guidance.options import Algorithm
+from hexavoid.guidance.options import G_ROBUST, Algorithm
 from hexavoid.guidance.proposed import AVOID, GOAL, proposed_decision
+from hexavoid.guidance.robust import goal_command, robust_decision
 from hexavoid.jit import copy_into, njit
 
 __all__ = ["guidance_step", "new_memory", "algorithm_code", "GOAL", "AVOID"]
 
-A_PROPOSED, A_BASELINE, A_NONE = 0, 1, 2
-_CODES = {Algorithm.PROPOSED: A_PROPOSED, Algorithm.BASELINE: A_BASELINE, Algorithm.NONE: A_NONE}
+A_PROPOSED, A_BASELINE, A_NONE, A_ROBUST = 0, 1, 2, 3
+_CODES = {Algorithm.PROPOSED: A_PROPOSED, Algorithm.BASELINE: A_BASELINE, Algorithm.NONE: A_NONE,
+          Algorithm.ROBUST: A_ROBUST}  # fmt: skip
 _YAW_TO_GOAL_MIN_M = 0.5  # closer than this to the goal, the yaw command is held
 
 
@@ -29,7 +32,7 @@ def algorithm_code(algorithm: Algorithm) -> int:
 
 def new_memory(psi0_rad: float) -> np.ndarray:
     """Guidance memory at the start: yaw command = the initial yaw, nothing held."""
-    return np.array([psi0_rad, -np.inf, 0.0, 0.0, 0.0])
+    return np.array([psi0_rad, -np.inf, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0])
 
 
 @njit
@@ -40,8 +43,15 @@ def guidance_step(
     memory: np.ndarray,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
     """One frame: ``(mode, r_cmd_ned, psi_cmd)``, updating ``memory`` in place."""
-    mode, aim = GOAL, goal_ned
+    mode, aim, to_goal = GOAL, goal_ned, goal_ned
     facing, fx, fy = False, 0.0, 0.0
+    if algorithm == A_ROBUST:
+        to_goal = goal_command(r_uav, v_uav, goal_ned, opts[G_ROBUST:])
+        if ready:
+            r_s = radius_max_m + safety_margin_m
+            mode, aim = robust_decision(r_uav, v_uav, xhat, r_s, goal_ned, memory,
+                                        opts[G_ROBUST:])  # fmt: skip
+            facing, fx, fy = True, xhat[0], xhat[3]
     if algorithm == A_PROPOSED and ready:
         r_s = radius_max_m + safety_margin_m  # eq 18 with the running maximum
         mode, aim, _ = proposed_decision(r_uav, v_uav, xhat, r_s, opts)
@@ -56,7 +66,7 @@ def guidance_step(
     elif t_s < memory[1] - 1e-9:  # OPEN-POINTS 17: keep avoiding a while
         mode, aim = AVOID, memory[2:5].copy()
     else:
-        aim = goal_ned
+        aim = to_goal
     if mode == AVOID:
         if facing:  # eq 25 with atan2 (OPEN-POINTS 3): the LiDAR faces the obstacle's centre
             memory[0] = math.atan2(fy - r_uav[1], fx - r_uav[0])

@@ -13,10 +13,11 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from hexavoid.guidance.robust_params import RobustParams
 from hexavoid.validation import Model, PositiveFloat
 
 __all__ = ["Algorithm", "GuidanceParams", "PROFILES", "pack_guidance", "MAX_CANDIDATES",
-           "MAX_GRID_POINTS"]  # fmt: skip
+           "MAX_GRID_POINTS", "G_ROBUST"]  # fmt: skip
 
 MAX_CANDIDATES = 10_000  # aiming points on the tangent circle (the paper's profile: 36)
 MAX_GRID_POINTS = 1_000_000  # of the detection and the pruning grids, each (paper: 300, 10)
@@ -26,6 +27,7 @@ class Algorithm(StrEnum):
     PROPOSED = "proposed"  # Section 5
     BASELINE = "baseline"  # the previous collision-cone method [37] (OPEN-POINTS 21)
     NONE = "none"  # fly to the goal: the reference for what avoidance bought
+    ROBUST = "robust"  # ours, not the paper's: guidance/robust.py, docs/robust.md
 
 
 # Values of the open points, by profile. "paper": the literal reading.
@@ -79,6 +81,8 @@ class GuidanceParams(Model):
     candidates: Literal["3d", "horizontal"] = "3d"
     stop_rule: Literal["goal_and_clear", "duration"] = "goal_and_clear"
     exact_transition: bool = True
+    # options of the ``robust`` algorithm (ours; guidance/robust_params.py, docs/robust.md)
+    robust: RobustParams = RobustParams()
 
     @model_validator(mode="before")
     @classmethod
@@ -102,6 +106,7 @@ class GuidanceParams(Model):
 # Flat float array handed to the compiled guidance kernels, in this index order.
 (G_DET_H, G_DET_DT, G_PRUNE_H, G_PRUNE_DT, G_NCAND, G_ZERO_V, G_INSIDE_GOAL, G_ZV_FIRST,
  G_PRUNED_GOAL, G_HORIZONTAL, G_INSIDE_ESCAPE) = range(11)  # fmt: skip
+G_ROBUST = 11  # robust's R_* array follows (guidance_state appends it for ``robust`` only)
 
 
 def pack_guidance(gp: GuidanceParams) -> np.ndarray:

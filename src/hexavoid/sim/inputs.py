@@ -13,9 +13,11 @@ import numpy as np
 
 from hexavoid.estimation.track import Track
 from hexavoid.guidance.command import algorithm_code, new_memory
-from hexavoid.guidance.options import GuidanceParams, pack_guidance
+from hexavoid.guidance.options import Algorithm, GuidanceParams, pack_guidance
+from hexavoid.guidance.robust_params import pack_robust, robust_estimator
 from hexavoid.params import EstimatorParams
 from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, farthest_pair_work
+from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
 from hexavoid.sim.scenario import Scenario
 from hexavoid.sim.trace import FRAME_COLUMNS
@@ -37,6 +39,8 @@ __all__ = [
     "sighting_of",
     "loop_inputs",
     "flight_params",
+    "enclose_code",
+    "sighting_key",
 ]
 
 
@@ -91,10 +95,24 @@ def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) ->
             ep.update_on_first_detection, ep.delay_steps)  # fmt: skip
 
 
-def guidance_state(gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float) -> tuple:
-    """The ``guidance`` tuple of the frame step."""
-    return (algorithm_code(gp.algorithm), pack_guidance(gp), goal_ned, gp.safety_margin_m,
+def guidance_state(
+    gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float, robust: np.ndarray | None = None
+) -> tuple:
+    """The ``guidance`` tuple of the frame step; ``robust`` (:func:`pack_robust`) is appended
+    to the options (``G_ROBUST`` on), which ``robust`` reads."""
+    opts = pack_guidance(gp)
+    if robust is not None:
+        opts = np.concatenate((opts, robust))
+    return (algorithm_code(gp.algorithm), opts, goal_ned, gp.safety_margin_m,
             gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
+
+
+def enclose_code(gp: GuidanceParams) -> int:
+    """The perception code of ``perceive``: ``robust`` fits a sphere (its ``measurement``),
+    the others bound the points as ``[guidance] bounding`` says."""
+    if gp.algorithm is Algorithm.ROBUST and gp.robust.measurement == "sphere_fit":
+        return ENCLOSE_SPHERE_FIT
+    return ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR
 
 
 class LoopInputs(NamedTuple):
@@ -154,8 +172,14 @@ class Sighting(NamedTuple):
 
 
 def _sighting_dependencies(sc: Scenario) -> tuple:
-    return (sc.obstacles, sc.lidar, sc.guidance.bounding, sc.controller.dt_s,
+    return (sc.obstacles, sc.lidar, enclose_code(sc.guidance), sc.controller.dt_s,
             sc.steps_per_frame, sc.n_steps)  # fmt: skip
+
+
+def sighting_key(sc: Scenario) -> tuple:
+    """What a run's sighting depends on: a run of ``sc`` may use a sighting (of the same
+    encounter) only when its ``depends_on`` equals this (else :func:`loop_inputs` refuses it)."""
+    return _sighting_dependencies(sc)
 
 
 def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> Sighting:
@@ -181,9 +205,10 @@ def loop_inputs(
 ) -> LoopInputs:
     """The arguments of ``run_frames`` for ``sc`` in ``world``: the UAV at rest at its start,
     the packed parameters, ``nominal``'s flight (ValueError when another vehicle or controller
-    flew it), ``sighting``'s frames (ValueError when it saw other obstacles or with another
-    LiDAR), and the output arrays: the frames filled with NaN, the states, wrenches and NED
-    velocities left for ``run_frames`` to write each step it records."""
+    flew it), ``sighting``'s frames (ValueError when it saw other obstacles, with another
+    LiDAR or measured by another model: :func:`enclose_code`), and the output arrays: the
+    frames filled with NaN, the states, wrenches and NED velocities left for ``run_frames``
+    to write each step it records."""
     gp = sc.guidance
     dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
     n_frames = n_total // spf
@@ -193,14 +218,18 @@ def loop_inputs(
     if sighting is not None and sighting.depends_on != _sighting_dependencies(sc):
         raise ValueError("the sighting was made of other obstacles, or by another LiDAR")
     vehicle = flight_params(sc)
+    robust = gp.algorithm is Algorithm.ROBUST
     if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):
         raise ValueError("the nominal flight was flown by another vehicle or controller")
     return LoopInputs(
         x, spf, dt, vehicle, pack_lidar(sc.lidar), world.surfaces,
         world.centres, world.velocities, world.radii,
-        ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR,
-        track_state(sc.estimator, sc.lidar.period_s, gp.exact_transition),
-        guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8]),
+        enclose_code(gp),
+        track_state(robust_estimator(gp.robust) if robust else sc.estimator, sc.lidar.period_s,
+                    gp.exact_transition),
+        guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8],
+                       pack_robust(gp.robust, sc.controller, sc.vehicle, sc.lidar,
+                                   gp.speed_limit_mps) if robust else None),
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
         _NO_SIGHTING if sighting is None else sighting.flight,

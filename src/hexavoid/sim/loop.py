@@ -27,6 +27,7 @@ from hexavoid.guidance.command import AVOID, guidance_step
 from hexavoid.guidance.options import Algorithm
 from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
 from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import (
@@ -89,11 +90,15 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
 @njit_inline
 def perceive(pts: np.ndarray, enclose: int, fp_work: tuple) -> tuple[bool, np.ndarray, float]:
     """Whether the LiDAR returned any of the points ``pts`` (n, 3), and their bounding
-    sphere's centre [m, NED] and radius [m] (zeros when none). ``fp_work`` is
-    :func:`farthest_pair_work` of enough points."""
+    sphere's centre [m, NED] and radius [m] (zeros when none), or with ``ENCLOSE_SPHERE_FIT``
+    the fitted sphere's (``robust``). ``fp_work`` is :func:`farthest_pair_work` of enough
+    points."""
     if pts.shape[0] == 0:
         return False, np.zeros(3), 0.0
-    centre, radius = bounding_sphere(pts, enclose, fp_work)
+    if enclose == ENCLOSE_SPHERE_FIT:
+        centre, radius = sphere_fit(pts, fp_work)
+    else:
+        centre, radius = bounding_sphere(pts, enclose, fp_work)
     return True, centre, radius
 
 
