@@ -116,10 +116,10 @@ class CampaignStore:
     ) -> CampaignStore:  # fmt: skip
         """Create ``out`` or resume it. Refused: a run's folder; a folder holding another
         spec or seed, or rows written by other hexavoid code, unless ``force`` deletes what
-        hexavoid wrote there first (``restart_other_code`` does so only in that last case:
-        the same campaign, other code); a folder that is not a campaign but holds a file of
-        the campaign's names; and batch files that fail the ledger's check, unless
-        ``repair`` sets them aside."""
+        hexavoid wrote there first (``restart_other_code`` does so only for rows of other
+        code, whatever campaign that code defined: ``hexavoid paper``'s own); a folder that
+        is not a campaign but holds a file of the campaign's names; and batch files that fail
+        the ledger's check, unless ``repair`` sets them aside."""
         store = cls(out, spec, seed)
         kind = folder_kind(out)
         if kind == "run":
@@ -138,7 +138,8 @@ class CampaignStore:
         same = held is not None and {**held, "code": None, "format": None} == {
             **manifest, "code": None, "format": None}  # fmt: skip
         other_code = same and held != manifest
-        if (force and kind == "campaign") or (other_code and restart_other_code):
+        stale = held is not None and held.get("code") != manifest["code"]  # other code's rows
+        if (force and kind == "campaign") or (stale and restart_other_code):
             store._clear()
             held = None
         elif held is not None and held != manifest:

@@ -18,7 +18,8 @@ from hexavoid.report import (
     sim2_section,
     sim3_section,
 )
-from hexavoid.report.sensitivity import sensitivity, sensitivity_section
+from hexavoid.report.robust import robust_section
+from hexavoid.report.sensitivity import CM_SHIFTS_M, sensitivity, sensitivity_section
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.output import write_run
 from hexavoid.sim.result import SimResult
@@ -29,9 +30,15 @@ __all__ = ["command", "ABLATIONS", "CAMPAIGNS"]
 
 # Simulation III as the paper profile flies it, with the speed its generator assumes, and one
 # diagnostic variant that changes the filter tuning and the persistence (OPEN-POINTS 17, 18).
+# The first two fly robust beside the paper's algorithms, all scored against the bound.
+_WITH_ROBUST = ('algorithms=["proposed", "baseline", "none", "robust"]', "bound=true")
 CAMPAIGNS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
-    ("paper profile", "sim3", ()),
-    ("speed limit 3.5 m/s", "sim3-speed-limit", ("base.guidance.speed_limit_mps=3.5",)),
+    ("paper profile", "sim3", _WITH_ROBUST),
+    (
+        "speed limit 3.5 m/s",
+        "sim3-speed-limit",
+        ("base.guidance.speed_limit_mps=3.5", *_WITH_ROBUST),
+    ),
     # a diagnostic, not the paper: is the filter tuning and mode chatter what costs the most?
     (
         "diagnostic: speed limit, filter from the first measurement, R = 0.01 m^2, hold 1 s",
@@ -169,6 +176,14 @@ def _paper(out: Path, n: int, workers: int | None, plots: bool) -> None:
                     (f"Simulation III, {label}: minimum separation by algorithm",
                      f"{folder}/figures/min_separation.png"),
                 ]  # fmt: skip
+                if spec.bound:
+                    figures.append((f"Simulation III, {label}: against the avoidability bound",
+                                    f"{folder}/figures/bound.png"))  # fmt: skip
+    click.echo("robust: Simulation I and II, and their centimetre shifts", err=True)
+    robust = {name: _run(name, ("guidance.algorithm=robust",), out / f"{name}-robust", plots)
+              for name in ("sim1", "sim2")}  # fmt: skip
+    robust_spread = [sensitivity(name, ("guidance.algorithm=robust",), CM_SHIFTS_M)
+                     for name in robust]  # fmt: skip
     range_m = load_scenario("sim2").lidar.range_m
     spread = [sensitivity(name, sets) for name, sets in SENSITIVITY]
     sections = [
@@ -177,6 +192,7 @@ def _paper(out: Path, n: int, workers: int | None, plots: bool) -> None:
         filter_section(load_scenario("sim1")),
         sensitivity_section(spread),
         sim3_section(campaigns),
+        robust_section(robust, robust_spread, load_scenario("sim2").guidance.safety_margin_m),
         ablation_section(ablations),
     ]
     (out / "report.md").write_text(report(sections, figures if plots else []), encoding="utf-8")

@@ -15,26 +15,32 @@ def sim3_section(campaigns: list[tuple[str, dict[str, Any]]]) -> str:
     head = "## Simulation III: Monte Carlo (Section 6.3)\n\n"
     if not campaigns:
         return head + "Not run (`--n 0`).\n"
+    bounded = any("bound" in summary for _, summary in campaigns)
     out = [
         head,
         "| campaign | algorithm | cases | margin kept (>= d_sm) [95 % CI] | "
-        "collision-free [95 % CI] | min separation: min / p05 / median [m] | failed |",
-        "|---|---|---|---|---|---|---|",
+        "collision-free [95 % CI] | min separation: min / p05 / median [m] | failed |"
+        + (" of the avoidable, contact-free | collisions with >= 1 s slack |" if bounded else ""),
+        "|---|---|---|---|---|---|---|" + ("---|---|" if bounded else ""),
     ]
     pairs = []
     for label, summary in campaigns:
-        for name, a in summary["algorithms"].items():
-            ms, mk, cf = (
-                a["min_separation_m"],
-                a["margin_kept_rate_ci95"],
-                a["collision_free_rate_ci95"],
-            )
-            out.append(
+        rows = list(summary["algorithms"].items())
+        if "bound" in summary:
+            rows.append(("the bound", summary["bound"]))
+        for name, a in rows:
+            mk, cf = a["margin_kept_rate_ci95"], a["collision_free_rate_ci95"]
+            ms = a.get("min_separation_m")
+            seps = f"{ms['min']:.2f} / {ms['p05']:.2f} / {ms['median']:.2f}" if ms else "-"
+            line = (
                 f"| {label} | {name} | {a['n_scenarios']} | {a['margin_kept_rate']:.3f} "
                 f"[{mk[0]:.3f}, {mk[1]:.3f}] | {a['collision_free_rate']:.3f} "
-                f"[{cf[0]:.3f}, {cf[1]:.3f}] | {ms['min']:.2f} / {ms['p05']:.2f} / "
-                f"{ms['median']:.2f} | {a['n_failed']} |"
+                f"[{cf[0]:.3f}, {cf[1]:.3f}] | {seps} | {a.get('n_failed', '-')} |"
             )
+            if bounded:
+                line += (f" {a['avoided_of_avoidable']:.3f} | {a['collided_with_slack_1s']} |"
+                         if "avoided_of_avoidable" in a else " - | - |")  # fmt: skip
+            out.append(line)
         for pr in summary["pairs"]:
             c = pr["collision_free"]
             pairs.append(
@@ -59,6 +65,17 @@ def sim3_section(campaigns: list[tuple[str, dict[str, Any]]]) -> str:
         f"holds an avoidance 1 s, to show how much of the gap the filter transient and the "
         f"mode chatter explain.\n"
     )
+    if bounded:
+        out.append(
+            "'the bound' is the avoidability bound of each encounter: the same vehicle and "
+            "controller, knowing the obstacle's future from first detection, flying toward a "
+            "point a LiDAR range away along each of 26 directions (`docs/campaigns.md`). 'Of the "
+            "avoidable' is an algorithm's contact-free share of the encounters the bound keeps "
+            "contact-free; the last column counts its collisions where the bound could still "
+            "have started a second late. The bound is loose here: Table 1's controller limits "
+            "the tilt but not the thrust, so escapes with a vertical component climb or dive at "
+            "several g (`docs/bound-2026-12-17.md`).\n"
+        )
     return "\n".join(out + pairs) + "\n"
 
 
