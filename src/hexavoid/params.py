@@ -26,6 +26,10 @@ class VehicleParams(Model):
     thrust_coeff_Ns2: PositiveFloat = 1.1e-1  # k_f  [N s^2] per (rad/s)^2
     drag_coeff_Nms2: PositiveFloat = 5.2e-2  # k_tau [N m s^2]
     gravity_mps2: PositiveFloat = 9.8
+    # Table 1 gives no rotor limit (None: none). A number caps every rotor's w^2 so that all
+    # six at the cap lift this many times the weight: the climb and the attitude authority
+    # then saturate as a real vehicle's do (a hexacopter's is typically 1.5-3).
+    max_thrust_to_weight: float | None = Field(default=None, gt=1.0)
 
     @field_validator("inertia_kgm2")
     @classmethod

@@ -38,7 +38,7 @@ from hexavoid.sim.inputs import flight_params
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import Scenario
 from hexavoid.vehicle.control import control
-from hexavoid.vehicle.dynamics import rk4_into
+from hexavoid.vehicle.dynamics import V_W2MAX, rk4_into
 from hexavoid.vehicle.mixer import mix_into
 
 __all__ = ["Bound", "escape_directions", "escape_separation", "bound_of", "encounter_bound",
@@ -92,7 +92,7 @@ def escape_separation(
         least = min(least, _separation(x, t0_s + k * dt, obstacles))
         if least <= give_up_m or k == n_steps:
             return least
-        mix_into(control(x, aim_ned, psi_cmd, ctl, veh), B, B_pinv, w2, u)
+        mix_into(control(x, aim_ned, psi_cmd, ctl, veh), B, B_pinv, veh[V_W2MAX], w2, u)
         rk4_into(x, u, veh, dt, work, x_next)
         x, x_next = x_next, x
         for v in x:

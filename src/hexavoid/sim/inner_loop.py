@@ -6,7 +6,7 @@ import numpy as np
 
 from hexavoid.jit import copy_into, fill_nan, njit
 from hexavoid.vehicle.control import control
-from hexavoid.vehicle.dynamics import rk4_into
+from hexavoid.vehicle.dynamics import V_W2MAX, rk4_into
 from hexavoid.vehicle.mixer import mix_into
 
 __all__ = ["fly"]
@@ -41,7 +41,7 @@ def fly(
     for k in range(states.shape[0]):
         copy_into(states[k], x)
         u_cmd = control(x, r_cmd_ned, psi_cmd, ctl, veh)
-        mix_into(u_cmd, B, B_pinv, w2, wrenches[k])
+        mix_into(u_cmd, B, B_pinv, veh[V_W2MAX], w2, wrenches[k])
         rk4_into(x, wrenches[k], veh, dt, work, x_next)
         for i in range(3):
             velocities_ned[k, i] = work[0, i]  # k1 = dynamics(x): its first three are r_dot

@@ -8,6 +8,8 @@ Vehicle parameters travel to compiled code as a flat array built by :func:`pack_
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hexavoid.frames import dcm, euler_rates, ned_from_body
@@ -27,13 +29,17 @@ __all__ = [
 
 N_STATE = 12
 # indices of the packed vehicle array
-V_MASS, V_JX, V_JY, V_JZ, V_G = 0, 1, 2, 3, 4
+V_MASS, V_JX, V_JY, V_JZ, V_G, V_W2MAX = 0, 1, 2, 3, 4, 5
 
 
 def pack_vehicle(vp: VehicleParams) -> np.ndarray:
-    """Flat float array of the rigid-body constants, in the V_* index order."""
+    """Flat float array of the rigid-body constants, in the V_* index order; ``V_W2MAX`` is
+    each rotor's largest w^2 [rad^2/s^2] (inf: no limit), from ``max_thrust_to_weight``."""
     jx, jy, jz = vp.inertia_kgm2
-    return np.array([vp.mass_kg, jx, jy, jz, vp.gravity_mps2])
+    ttw = vp.max_thrust_to_weight
+    weight = vp.mass_kg * vp.gravity_mps2
+    w2_max = math.inf if ttw is None else ttw * weight / (6.0 * vp.thrust_coeff_Ns2)
+    return np.array([vp.mass_kg, jx, jy, jz, vp.gravity_mps2, w2_max])
 
 
 @njit

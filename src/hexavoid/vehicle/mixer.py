@@ -48,16 +48,17 @@ def mix_into(
     u_cmd: tuple[float, float, float, float] | np.ndarray,
     B: np.ndarray,
     B_pinv: np.ndarray,
+    w2_max: float,
     w2: np.ndarray,
     u: np.ndarray,
 ) -> None:
-    """Rotor commands ``w2`` (6,) for the wrench ``u_cmd``, and into ``u`` (4,) the wrench the
-    clipped rotors really make."""
+    """Rotor commands ``w2`` (6,) for the wrench ``u_cmd``, each clipped to [0, ``w2_max``]
+    (inf: no upper limit), and into ``u`` (4,) the wrench the clipped rotors really make."""
     for i in range(B_pinv.shape[0]):
         acc = 0.0
         for j in range(4):
             acc += B_pinv[i, j] * u_cmd[j]
-        w2[i] = max(acc, 0.0)  # w^2 >= 0
+        w2[i] = min(max(acc, 0.0), w2_max)  # 0 <= w^2 <= the rotor's limit
     for i in range(4):
         acc = 0.0
         for j in range(B.shape[1]):
@@ -67,9 +68,10 @@ def mix_into(
 
 @njit
 def mix(
-    u_cmd: tuple[float, float, float, float] | np.ndarray, B: np.ndarray, B_pinv: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+    u_cmd: tuple[float, float, float, float] | np.ndarray, B: np.ndarray, B_pinv: np.ndarray,
+    w2_max: float = math.inf,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Rotor commands ``w2`` for the wrench ``u_cmd``, and the wrench they really make."""
     w2, u = np.empty(B_pinv.shape[0]), np.empty(4)
-    mix_into(u_cmd, B, B_pinv, w2, u)
+    mix_into(u_cmd, B, B_pinv, w2_max, w2, u)
     return w2, u
