@@ -67,3 +67,18 @@ def test_the_readme_python_examples_run(tmp_path: Path) -> None:
                               text=True, timeout=300, check=False)  # fmt: skip
         assert done.returncode == 0, done.stderr
         assert done.stdout.strip(), block
+
+
+def test_help_lists_each_command_by_its_own_first_line_and_loads_no_kernels() -> None:
+    import importlib
+
+    from hexavoid.cli import _COMMANDS
+
+    for name, line in _COMMANDS.items():
+        command = importlib.import_module(f"hexavoid.cli.{name}").command
+        assert command.help is not None and command.help.split("\n")[0] == line
+    code = ("import sys; from hexavoid.cli import main; main(['--help']); "
+            "print(sorted(m for m in ('numba', 'pyarrow') if m in sys.modules))")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)  # fmt: skip
+    assert done.stdout.strip().endswith("[]") and "campaign" in done.stdout

@@ -20,15 +20,25 @@ __all__ = ["main", "cli", "entry", "MAX_ERROR_CHARS"]
 MAX_ERROR_CHARS = 300  # of the error line; a longer one keeps its start, which names the field
 
 
-_COMMANDS = ("run", "campaign", "paper", "bench")  # each a module of this package
+# each a module of this package, with the line ``hexavoid --help`` shows for it
+_COMMANDS = {
+    "run": "Run SCENARIO (a TOML file or a built-in name: sim1, sim2).",
+    "campaign": "Run the campaign SPEC (a TOML file or a built-in name: sim3).",
+    "paper": "Reproduce the paper's simulations and write OUT/report.md.",
+    "bench": "Measure the performance figures.",
+}
 
 
 class _LazyGroup(click.Group):
-    """Imports a command's module only when that command runs (or help lists them all): the
-    commands' imports differ by a third of a second, which a short run would pay every time."""
+    """Imports a command's module only when that command runs: the commands' imports (numba,
+    pyarrow) cost a third of a second or more, which ``--help`` need not pay."""
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return list(_COMMANDS)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        with formatter.section("Commands"):
+            formatter.write_dl(list(_COMMANDS.items()))
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name not in _COMMANDS:

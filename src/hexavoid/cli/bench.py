@@ -89,9 +89,11 @@ def _table(r: dict[str, Any]) -> str:
                    "and warm, `campaign sim3 --n MC_N` (about half a minute).")  # fmt: skip
 def command(as_json: bool, points: tuple[int, ...], frames: int, mc_n: int, repeats: int,
             commands: bool) -> None:  # fmt: skip
-    """Measure the closed-loop real-time factor, the per-frame latency, the Monte Carlo wall
-    time, the speed-up over the reference (uncompiled) path, RotorPy's dynamics cost and the
-    wall time of the commands the goals name."""
+    """Measure the performance figures.
+
+    The closed-loop real-time factor, the per-frame latency, the Monte Carlo wall time, the
+    speed-up over the reference (uncompiled) path, RotorPy's dynamics cost and the wall time
+    of the commands the goals name."""
     from hexavoid.bench import FRAME_POINTS, run_all
 
     result = run_all(points=points or FRAME_POINTS, frames=frames, mc_n=mc_n,
