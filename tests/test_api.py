@@ -82,3 +82,11 @@ def test_help_lists_each_command_by_its_own_first_line_and_loads_no_kernels() ->
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120, check=True)  # fmt: skip
     assert done.stdout.strip().endswith("[]") and "campaign" in done.stdout
+
+
+def test_the_paper_profile_is_written_once_and_is_every_open_points_default() -> None:
+    from hexavoid.guidance.options import PROFILES, GuidanceParams
+
+    paper = PROFILES["paper"]
+    assert {k: GuidanceParams.model_fields[k].default for k in paper} == paper
+    assert GuidanceParams(profile="paper") == GuidanceParams.model_validate({})

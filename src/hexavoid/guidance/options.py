@@ -49,6 +49,8 @@ PROFILES: dict[str, dict[str, Any]] = {
         "exact_transition": True,
     },
 }
+# the fields' defaults are the paper profile's: its values are written once, above
+_PAPER = PROFILES["paper"]
 
 
 class GuidanceParams(Model):
@@ -69,18 +71,18 @@ class GuidanceParams(Model):
     goal_speed_mps: PositiveFloat = 0.2
     zero_speed_mps: PositiveFloat = 0.1  # below this the UAV's velocity is "~0" (15)
     # --- open points filled from the profile when not given ---
-    speed_limit_mps: PositiveFloat | None = None
+    speed_limit_mps: PositiveFloat | None = _PAPER["speed_limit_mps"]
     # 14: "escape_circle": radius r_s about the point of the predicted track nearest the UAV,
     # square to the obstacle's velocity (sideways out of its path); "great_circle": the
     # predicted sphere's circle square to the line of sight; "goal": no avoidance.
-    inside_cone: Literal["escape_circle", "great_circle", "goal"] = "escape_circle"
-    zero_velocity: Literal["track_clearance", "first"] = "track_clearance"
-    all_pruned: Literal["unpruned", "goal"] = "unpruned"
-    avoid_hold_s: float = Field(default=0.0, ge=0.0)
-    bounding: Literal["farthest_pair", "enclose_all"] = "farthest_pair"
-    candidates: Literal["3d", "horizontal"] = "3d"
-    stop_rule: Literal["goal_and_clear", "duration"] = "goal_and_clear"
-    exact_transition: bool = True
+    inside_cone: Literal["escape_circle", "great_circle", "goal"] = _PAPER["inside_cone"]
+    zero_velocity: Literal["track_clearance", "first"] = _PAPER["zero_velocity"]
+    all_pruned: Literal["unpruned", "goal"] = _PAPER["all_pruned"]
+    avoid_hold_s: float = Field(default=_PAPER["avoid_hold_s"], ge=0.0)
+    bounding: Literal["farthest_pair", "enclose_all"] = _PAPER["bounding"]
+    candidates: Literal["3d", "horizontal"] = _PAPER["candidates"]
+    stop_rule: Literal["goal_and_clear", "duration"] = _PAPER["stop_rule"]
+    exact_transition: bool = _PAPER["exact_transition"]
     # options of the ``robust`` algorithm (ours; guidance/robust_params.py, docs/robust.md)
     robust: RobustParams = RobustParams()
 
