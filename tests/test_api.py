@@ -33,8 +33,10 @@ def test_importing_the_package_loads_no_kernels_and_no_arrow() -> None:
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120, check=True)  # fmt: skip
     assert done.stdout.strip() == "[]"
-    assert hexavoid.__version__ == hexavoid.__getattr__("__version__")
-    assert set(hexavoid.__all__) <= set(dir(hexavoid))
+    from importlib.metadata import version
+
+    assert hexavoid.__version__ == version("hexavoid")
+    assert all(getattr(hexavoid, name) is not None for name in hexavoid.__all__)  # each loads
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         hexavoid.nothing  # noqa: B018
     assert (Path(hexavoid.__file__).parent / "py.typed").is_file()

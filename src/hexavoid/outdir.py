@@ -34,6 +34,7 @@ __all__ = [
     "default_out",
     "writer_lock",
     "writer_id",
+    "atomic_path",
     "folder_kind",
     "refuse_links",
     "check_run_folder",
@@ -72,6 +73,24 @@ def prepare_out_dir(path: Path) -> Path:
 def default_out(name: str) -> Path:
     """The output folder used when ``--out`` is not given: ``runs/<safe name>``."""
     return Path("runs") / safe_component(name)
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` (named with :func:`writer_id`) to write; when the
+    block ends it is flushed to disk and renamed to ``path``, and removed when it fails. An
+    OSError is a :class:`UserError` naming ``path``."""
+    tmp = path.with_name(f".{path.name}.{writer_id()}.tmp")
+    try:
+        yield tmp
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        tmp.replace(path)
+    except OSError as err:
+        raise UserError(f"{path}: cannot write ({err.strerror or err})") from None
+    finally:
+        with contextlib.suppress(OSError):  # gone already once renamed
+            tmp.unlink(missing_ok=True)
 
 
 def writer_id() -> str:

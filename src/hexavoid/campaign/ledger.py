@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hexavoid.outdir import atomic_path
+
 __all__ = ["LEDGER", "BatchRecord", "Problem", "ranges_of", "read_ledger", "append", "rewrite",
            "check"]  # fmt: skip
 
@@ -109,17 +111,10 @@ def append(path: Path, record: BatchRecord) -> None:
         os.fsync(f.fileno())
 
 
-def rewrite(path: Path, records: list[BatchRecord], tmp_suffix: str) -> None:
-    """Replace the ledger with ``records``, atomically (``tmp_suffix``: the writer's id)."""
-    tmp = path.with_name(f".{path.name}.{tmp_suffix}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.writelines(r.line() for r in records)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+def rewrite(path: Path, records: list[BatchRecord]) -> None:
+    """Replace the ledger with ``records``, atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text("".join(r.line() for r in records), encoding="utf-8")
 
 
 def sha256_of(data: bytes) -> str:

@@ -22,10 +22,15 @@ from hexavoid.errors import UserError, elide
 from hexavoid.forking import usable_cores
 from hexavoid.outdir import writer_lock
 
-__all__ = ["run_campaign", "MAX_WORKERS_PER_CORE", "MAX_BATCH_SIZE"]
+__all__ = ["run_campaign", "max_workers", "MAX_WORKERS_PER_CORE", "MAX_BATCH_SIZE"]
 
 MAX_WORKERS_PER_CORE = 4  # --workers above this many per usable core is refused
 MAX_BATCH_SIZE = 10**6  # --batch-size (--n and --seed: the spec's ranges)
+
+
+def max_workers() -> int:
+    """The most local workers a campaign may ask for: MAX_WORKERS_PER_CORE a usable core."""
+    return MAX_WORKERS_PER_CORE * usable_cores()
 
 
 def run_campaign(
@@ -50,9 +55,8 @@ def run_campaign(
         spec = load_campaign_spec(spec)
     n = spec.n_scenarios if n is None else n
     seed = spec.seed if seed is None else seed
-    max_workers = MAX_WORKERS_PER_CORE * usable_cores()
     for flag, value, low, high in (("--n", n, 1, MAX_SCENARIOS), ("--seed", seed, 0, MAX_SEED),
-                                   ("--workers", workers, 1, max_workers),
+                                   ("--workers", workers, 1, max_workers()),
                                    ("--batch-size", batch_size, 1, MAX_BATCH_SIZE)):  # fmt: skip
         if value is not None and (isinstance(value, bool) or not low <= value <= high):
             raise UserError(f"{flag} {value}: must be an integer from {low} to {high}")

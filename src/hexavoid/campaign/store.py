@@ -198,7 +198,7 @@ class CampaignStore:
                 self._move_aside(problem.name)
         self.set_aside = problems
         if compact and (len(good) != len(records) or problems):  # set aside, never landed
-            ledger.rewrite(self.out / LEDGER, good, writer_id())
+            ledger.rewrite(self.out / LEDGER, good)
         self.records = good
 
     def _move_aside(self, name: str) -> None:

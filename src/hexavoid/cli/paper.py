@@ -8,7 +8,6 @@ from pathlib import Path
 import click
 
 from hexavoid.campaign.spec import MAX_SCENARIOS, load_campaign_spec
-from hexavoid.forking import usable_cores
 from hexavoid.outdir import check_run_folder, writer_lock
 from hexavoid.report import (
     ablation_section,
@@ -113,9 +112,9 @@ def _run(name: str, sets: tuple[str, ...], out: Path, plots: bool) -> SimResult:
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 def command(out: Path, n: int, workers: int | None, no_plots: bool) -> None:
     """Reproduce the paper's simulations and write OUT/report.md."""
-    from hexavoid.campaign.runner import MAX_WORKERS_PER_CORE
+    from hexavoid.campaign.runner import max_workers
 
-    most = MAX_WORKERS_PER_CORE * usable_cores()  # every option is checked before any run
+    most = max_workers()  # every option is checked before any run
     if workers is not None and not 1 <= workers <= most:
         raise click.BadParameter(f"must be from 1 to {most}, got {workers}", param_hint="--workers")
     with writer_lock(out, "paper"):

@@ -7,15 +7,12 @@ temporary file that names it. JSON is strict: no NaN or infinities (:func:`write
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
-from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hexavoid.errors import UserError
-from hexavoid.outdir import writer_id
+from hexavoid.outdir import atomic_path
 
 if TYPE_CHECKING:  # the campaign store and its figures use this module without the kernels
     from hexavoid.sim.result import SimResult
@@ -43,25 +40,10 @@ def _strict(data: dict[str, Any]) -> dict[str, Any]:
     return {**out, "non_finite": found} if found else out
 
 
-@contextlib.contextmanager
-def _atomic(path: Path) -> Iterator[Path]:
-    """A temporary path beside ``path`` to write, renamed to ``path`` when the block ends
-    and removed when it fails; an OSError is a user error naming ``path``."""
-    tmp = path.with_name(f".{path.name}.{writer_id()}.tmp")
-    try:
-        yield tmp
-        tmp.replace(path)
-    except OSError as err:
-        raise UserError(f"{path}: cannot write ({err.strerror or err})") from None
-    finally:
-        with contextlib.suppress(OSError):  # gone already once renamed
-            tmp.unlink(missing_ok=True)
-
-
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write ``data`` as strict JSON (:func:`_strict`), atomically."""
     text = json.dumps(_strict(data), indent=2, allow_nan=False) + "\n"
-    with _atomic(path) as tmp:
+    with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
 
 
@@ -70,7 +52,7 @@ def write_trace(path: Path, result: SimResult) -> None:
     import pyarrow.parquet as pq
 
     table = result.to_arrow()
-    with _atomic(path) as tmp:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
 
 
