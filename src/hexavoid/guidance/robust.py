@@ -4,7 +4,8 @@ It sees what the UAV knows: its own position and velocity, the filter estimate o
 obstacle (started from the fitted spheres of perception/sphere_fit.py) and the running
 maximum of the measured radius. Each frame it predicts the obstacle (eq 23) and the UAV's
 own response to a command (a point mass with the velocity loop of eqs 8-9, the speed limit,
-the tilt limit's acceleration ``g tan(tilt)`` and eq 7's vertical loop) over the horizon:
+the tilt limit's acceleration ``g tan(tilt)``, less in a dive, and eq 7's vertical loop) over
+the horizon:
 
 - threat test: the command toward the goal is predicted to pass within ``r_s + buffer_m``
   (``r_s`` = radius + d_sm) of the obstacle's centre;
@@ -37,6 +38,7 @@ from hexavoid.guidance.robust_params import (
     R_BUFFER,
     R_CRUISE,
     R_FLOOR,
+    R_G,
     R_HORIZON,
     R_KP,
     R_KV,
@@ -128,6 +130,7 @@ def predicted_gap(r_uav: np.ndarray, v_uav: np.ndarray, far: np.ndarray, target_
     predicts it."""
     n = int(round(p[R_HORIZON] / p[R_STEP]))
     dt, kp, kv, amax, wv, zv = p[R_STEP], p[R_KP], p[R_KV], p[R_AMAX], p[R_WV], p[R_ZV]
+    g = p[R_G]
     vlim = p[R_CRUISE] if _capped(p) else p[R_VMAX]
     px, py, pz = r_uav[0], r_uav[1], r_uav[2]
     vx, vy, vz = v_uav[0], v_uav[1], v_uav[2]
@@ -147,6 +150,10 @@ def predicted_gap(r_uav: np.ndarray, v_uav: np.ndarray, far: np.ndarray, target_
         if a > amax:
             ax, ay = ax * amax / a, ay * amax / a
         az = -2.0 * zv * wv * vz - wv * wv * (pz - _aim_z(pz, vz, target_z, p))  # eq 7's loop
+        # eqs 11-12 tilt for ``a`` as if the thrust held the weight; eq 7's thrust is
+        # m (g - az) / cos(tilt), so the tilt gives (g - az) / g of ``a``: less in a dive
+        lift = max(g - az, 0.0) / g
+        ax, ay = ax * lift, ay * lift
         vx, vy, vz = vx + ax * dt, vy + ay * dt, vz + az * dt
         px, py, pz = px + vx * dt, py + vy * dt, pz + vz * dt
     return best, t_best

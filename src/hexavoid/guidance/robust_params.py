@@ -42,8 +42,10 @@ class RobustParams(Model):
     # vertical: an altitude command is a carrot that keeps eq 7's loop (no thrust limit) within
     # |v_z| <= vertical_speed_mps and |a_z| <= vertical_accel_mps2; escapes may climb or dive
     # (vertical_speed_mps = 0: level only, the goal's altitude commanded as it is)
-    vertical_speed_mps: float = Field(default=3.0, ge=0.0)
-    vertical_accel_mps2: PositiveFloat = 4.9  # 0.5 g: a thrust-to-weight ratio of 1.5
+    # defaults: a thrust-to-weight ratio of 2 (1 g of climb) and the 5 m/s that commercial
+    # hexacopters climb and descend at (docs/robust.md)
+    vertical_speed_mps: float = Field(default=5.0, ge=0.0)
+    vertical_accel_mps2: PositiveFloat = 9.8
     vertical_penalty: float = Field(default=0.5, ge=0.0)  # progress given up for a vertical escape
     min_height_m: float = Field(default=1.0, ge=0.0)  # no dive below this height (z_ned = -h)
     # cruise cap: stop within the LiDAR range less this margin, after a reaction time
@@ -54,8 +56,8 @@ class RobustParams(Model):
 
 # Flat array read by guidance/robust.py, in this order.
 (R_BUFFER, R_HORIZON, R_STEP, R_NHEAD, R_AIM_D, R_KP, R_KV, R_AMAX, R_VMAX, R_WV, R_ZV,
- R_CRUISE, R_VZMAX, R_VPEN, R_FLOOR, R_PRIOR, R_AZMAX) = range(17)  # fmt: skip
-R_FIELDS = 17
+ R_CRUISE, R_VZMAX, R_VPEN, R_FLOOR, R_PRIOR, R_AZMAX, R_G) = range(18)  # fmt: skip
+R_FIELDS = 18
 
 
 def cruise_cap_mps(rp: RobustParams, cp: ControllerParams, vp: VehicleParams,
@@ -82,7 +84,7 @@ def pack_robust(rp: RobustParams, cp: ControllerParams, vp: VehicleParams, lp: L
         -1.0 if speed_limit_mps is None else speed_limit_mps,
         cp.omega_v_radps, cp.zeta_v, min(cruise_cap_mps(rp, cp, vp, lp), 1e9),
         rp.vertical_speed_mps, rp.vertical_penalty, -rp.min_height_m, rp.first_frame_speed_mps,
-        rp.vertical_accel_mps2,
+        rp.vertical_accel_mps2, vp.gravity_mps2,
     ])  # fmt: skip
 
 
