@@ -123,11 +123,13 @@ def goal_command(r_uav: np.ndarray, v_uav: np.ndarray, goal: np.ndarray,
 
 @njit
 def predicted_gap(r_uav: np.ndarray, v_uav: np.ndarray, far: np.ndarray, target_z: float,
-                  xhat: np.ndarray, r_s: float, p: np.ndarray) -> tuple[float, float]:  # fmt: skip
+                  xhat: np.ndarray, r_s: float, p: np.ndarray,
+                  stop_below: float = -math.inf) -> tuple[float, float]:  # fmt: skip
     """``(gap, t)``: the least of |UAV(t) - obstacle(t)| - r_s [m] over the horizon's grid and
     when [s], the UAV flying :func:`_command` toward ``far`` and ``target_z`` (re-placed each
     step; the point mass of the module doc, semi-implicit Euler), the obstacle as eq 23
-    predicts it."""
+    predicts it. It stops at the first gap below ``stop_below``: then only that the least
+    is below it is known."""
     n = int(round(p[R_HORIZON] / p[R_STEP]))
     dt, kp, kv, amax, wv, zv = p[R_STEP], p[R_KP], p[R_KV], p[R_AMAX], p[R_WV], p[R_ZV]
     g = p[R_G]
@@ -141,6 +143,8 @@ def predicted_gap(r_uav: np.ndarray, v_uav: np.ndarray, far: np.ndarray, target_
         gap = math.sqrt((px - o[0]) ** 2 + (py - o[1]) ** 2 + (pz - o[2]) ** 2) - r_s
         if gap < best:
             best, t_best = gap, t
+            if best < stop_below:
+                break
         cx, cy = kp * (far[0] - px), kp * (far[1] - py)  # eqs 8-9's velocity command
         s = math.hypot(cx, cy)
         if vlim > 0.0 and s > vlim:
@@ -187,50 +191,72 @@ def first_frame_estimate(r_uav: np.ndarray, xhat: np.ndarray, speed: float) -> n
 
 
 @njit
+def _score(k: int, p: np.ndarray) -> float:
+    """Candidate ``k``'s progress: the cosine of its heading to the goal (0 for the stop),
+    less ``vertical_penalty`` for a climb or dive."""
+    n, h = int(p[R_NHEAD]), k // 3
+    return (math.cos(2.0 * math.pi * h / n) if h < n else 0.0) - (
+        p[R_VPEN] if k % 3 != LEVEL else 0.0
+    )
+
+
+@njit
+def _candidate_gap(k: int, r_uav: np.ndarray, v_uav: np.ndarray, psi_goal: float,
+                   goal_z: float, xhat: np.ndarray, r_s: float, p: np.ndarray,
+                   stop_below: float) -> float:  # fmt: skip
+    """:func:`predicted_gap` of candidate ``k`` (``3 heading + vertical``)."""
+    far = _far_point(r_uav, k // 3, psi_goal, p)
+    return predicted_gap(r_uav, v_uav, far, _target_z(k % 3, goal_z, p), xhat, r_s, p,
+                         stop_below)[0]  # fmt: skip
+
+
+@njit
 def robust_decision(r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float,
                     goal: np.ndarray, memory: np.ndarray,
                     p: np.ndarray) -> tuple[int, np.ndarray]:  # fmt: skip
     """Mode (GOAL or AVOID) and aiming point [m, NED]; updates ``memory``'s M_AVOIDING and
     M_CHOICE (the candidate held, ``3 heading + vertical``; heading ``n_headings``: stop) and
     M_DECIDED (frames decided: the first one assumes :func:`first_frame_estimate` when
-    R_PRIOR > 0 and the track's velocity is still its start's, zero)."""
+    R_PRIOR > 0 and the track's velocity is still its start's, zero).
+
+    The escape flown is the clear candidate (predicted gap >= buffer_m) of most progress
+    (:func:`_score`; of equal scores the lowest ``k``), or the held one while it is clear and
+    within 0.25 of that; when none is clear, the one of largest predicted gap. Candidates are
+    predicted in order of score and only until the first clear one, each only until its gap
+    falls below the buffer; all of them, whole, only when none is clear."""
     buffer = p[R_BUFFER]
     if memory[M_DECIDED] == 0.0 and p[R_PRIOR] > 0.0 and xhat[1] == 0.0 and xhat[4] == 0.0 \
             and xhat[7] == 0.0:  # fmt: skip
         xhat = first_frame_estimate(r_uav, xhat, p[R_PRIOR])
     memory[M_DECIDED] += 1.0
-    g_gap, g_t = predicted_gap(r_uav, v_uav, goal, goal[2], xhat, r_s, p)
+    g_gap, g_t = predicted_gap(r_uav, v_uav, goal, goal[2], xhat, r_s, p, buffer)
     if memory[M_AVOIDING] > 0.0:
         if g_gap >= buffer and (g_t <= 0.0 or g_gap >= 3.0 * buffer):
             memory[M_AVOIDING] = 0.0
             return GOAL, goal_command(r_uav, v_uav, goal, p)
     elif g_gap >= buffer:
         return GOAL, goal_command(r_uav, v_uav, goal, p)
-    n = int(p[R_NHEAD])
     n_vert = 3 if p[R_VZMAX] > 0.0 else 1
+    ids = np.array([3 * h + v for h in range(int(p[R_NHEAD]) + 1) for v in range(n_vert)])
+    scores = np.array([_score(k, p) for k in ids])
+    order = ids[np.argsort(-scores, kind="mergesort")]  # by score, then k
     psi_goal = math.atan2(goal[1] - r_uav[1], goal[0] - r_uav[0])
-    best, best_score = -1, -math.inf
-    most, most_gap = 0, -math.inf
     held = int(memory[M_CHOICE]) if memory[M_AVOIDING] > 0.0 else -1
-    held_ok, held_score = False, 0.0
-    for h in range(n + 1):
-        far = _far_point(r_uav, h, psi_goal, p)
-        for v in range(n_vert):
-            k = 3 * h + v
-            gap, _ = predicted_gap(r_uav, v_uav, far, _target_z(v, goal[2], p), xhat, r_s, p)
-            score = (math.cos(2.0 * math.pi * h / n) if h < n else 0.0) - (
-                p[R_VPEN] if v != LEVEL else 0.0
-            )
-            if gap > most_gap:
-                most, most_gap = k, gap
-            if gap >= buffer and score > best_score:
-                best, best_score = k, score
-            if k == held and gap >= buffer:
-                held_ok, held_score = True, score
+    best = -1
+    for k in order:
+        if _candidate_gap(k, r_uav, v_uav, psi_goal, goal[2], xhat, r_s, p, buffer) >= buffer:
+            best = k
+            break
+    if best >= 0 and held >= 0 and held != best and _score(held, p) >= _score(best, p) - 0.25 \
+            and _candidate_gap(held, r_uav, v_uav, psi_goal, goal[2], xhat, r_s, p,
+                               buffer) >= buffer:  # fmt: skip
+        best = held  # hysteresis: keep a clear choice
     if best < 0:
-        best = most
-    elif held_ok and held_score >= best_score - 0.25:  # hysteresis: keep a safe choice
-        best = held
+        most_gap = -math.inf
+        for k in ids:
+            gap = _candidate_gap(k, r_uav, v_uav, psi_goal, goal[2], xhat, r_s, p, -math.inf)
+            if gap > most_gap:
+                best, most_gap = k, gap
     memory[M_AVOIDING], memory[M_CHOICE] = 1.0, float(best)
     far = _far_point(r_uav, best // 3, psi_goal, p)
     return AVOID, _command(r_uav, v_uav[2], far, _target_z(best % 3, goal[2], p), p)
