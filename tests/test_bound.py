@@ -119,12 +119,11 @@ def test_the_bound_and_slack_equal_the_scan(case, r0, v0, radius, more):  # type
 def test_the_bound_is_never_below_the_flight_without_avoidance() -> None:
     from hexavoid.campaign.montecarlo import draw_encounter, encounter_scenario, scenario_rng
     from hexavoid.campaign.spec import load_campaign_spec
-    from hexavoid.guidance.options import Algorithm
 
     spec = load_campaign_spec("sim3", ["base.duration_s=12", "base.guidance.speed_limit_mps=3.5"])
     for index in range(12):
         enc = draw_encounter(scenario_rng(3, index), spec)
-        sc = encounter_scenario(spec, index, enc, Algorithm.NONE)
+        sc = encounter_scenario(spec, index, enc, "none")
         unavoided = simulate(sc)
         got = encounter_bound(sc, unavoided)
         assert got.min_separation_m >= unavoided.summary["min_separation_m"] - 1e-6

@@ -10,7 +10,6 @@ from scipy.integrate import quad
 
 from hexavoid.campaign.montecarlo import draw_encounter, encounter_scenario, scenario_rng
 from hexavoid.campaign.spec import load_campaign_spec
-from hexavoid.guidance.options import Algorithm
 
 SEED = 7
 HALF_H, HALF_V = math.radians(85.0), math.radians(15.0)  # Table 1: 170 x 30 deg
@@ -100,8 +99,8 @@ def test_acceptance_matches_the_geometry():
 def test_scenario_holds_the_drawn_obstacle_and_algorithm():
     spec = load_campaign_spec("sim3")
     e = draw_encounter(scenario_rng(SEED, 3), spec)
-    sc = encounter_scenario(spec, 3, e, Algorithm.BASELINE)
-    assert sc.guidance.algorithm is Algorithm.BASELINE
+    sc = encounter_scenario(spec, 3, e, "baseline")
+    assert sc.guidance.algorithm == "baseline"
     assert sc.obstacles[0].position_ned_m == e.r0_ned
     assert sc.obstacles[0].radius_m == e.radius_m
     assert sc.uav.goal_ned_m == (25.0, 0.0, -3.0) and sc.duration_s == spec.base.duration_s

@@ -9,7 +9,6 @@ import pytest
 
 from hexavoid.campaign.spec import load_campaign_spec
 from hexavoid.errors import UserError
-from hexavoid.guidance.options import Algorithm
 
 GOOD = """
 name = "t"
@@ -33,7 +32,7 @@ def test_sim3_is_the_papers_campaign():
     spec = load_campaign_spec("sim3")
     d = spec.draw
     assert spec.n_scenarios == 500
-    assert spec.algorithms == [Algorithm.PROPOSED, Algorithm.BASELINE, Algorithm.NONE]
+    assert spec.algorithms == ["proposed", "baseline", "none"]
     assert (d.impact_distance_m.low, d.impact_distance_m.high) == (0.0, 25.0)
     assert d.avg_speed_mps == 3.5 and d.min_time_to_go_s == 2.0
     assert (d.speed_mps.low, d.speed_mps.high) == (2.0, 6.0)
@@ -49,7 +48,7 @@ def test_sim3_is_the_papers_campaign():
 
 def test_a_good_file_loads(tmp_path):
     spec = load_campaign_spec(_write(tmp_path, GOOD))
-    assert spec.algorithms == [Algorithm.PROPOSED, Algorithm.NONE]
+    assert spec.algorithms == ["proposed", "none"]
     assert spec.draw.speed_mps.high == 6.0 and spec.base.duration_s == 10.0
 
 
@@ -92,7 +91,7 @@ def test_bad_files_name_the_field(tmp_path, change, field):
 def test_overrides_reach_nested_fields():
     spec = load_campaign_spec("sim3", ["base.duration_s=12", "algorithms=[\"none\"]",
                                        "draw.radius_m.high=2.5"])  # fmt: skip
-    assert spec.base.duration_s == 12.0 and spec.algorithms == [Algorithm.NONE]
+    assert spec.base.duration_s == 12.0 and spec.algorithms == ["none"]
     assert math.isclose(spec.draw.radius_m.high, 2.5)
     with pytest.raises(UserError, match="draw.nope"):
         load_campaign_spec("sim3", ["draw.nope=1"])

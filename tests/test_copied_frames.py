@@ -8,7 +8,7 @@ import pytest
 
 from hexavoid.campaign.montecarlo import draw_encounter, encounter_scenario, scenario_rng
 from hexavoid.campaign.spec import load_campaign_spec
-from hexavoid.guidance.options import Algorithm
+from hexavoid.guidance.registry import names
 from hexavoid.sim.inputs import Nominal, Sighting
 from hexavoid.sim.loop import nominal_flight, simulate, simulate_sighted
 from hexavoid.sim.result import SimResult
@@ -43,7 +43,7 @@ def test_a_campaign_run_is_the_same_with_the_nominal_flight(sc, sim3_nominal) ->
 
 
 @pytest.mark.parametrize("name", ["sim1", "sim2"])
-@pytest.mark.parametrize("algorithm", list(Algorithm))
+@pytest.mark.parametrize("algorithm", names())
 def test_the_paper_runs_are_the_same_with_their_nominal_flight(name, algorithm) -> None:
     sc = load_scenario(name, [f"guidance.algorithm={algorithm.value}"])
     _same_run(simulate(sc), simulate(sc, nominal_flight(sc)))

@@ -16,7 +16,7 @@ from hexavoid.guidance.command import (
     guidance_step,
     new_memory,
 )
-from hexavoid.guidance.options import Algorithm, GuidanceParams, pack_guidance
+from hexavoid.guidance.options import GuidanceParams, pack_guidance
 
 OPTS = pack_guidance(GuidanceParams())
 MARGIN = 2.0  # d_sm
@@ -32,7 +32,7 @@ PSI_THREAT = math.atan2(0.0 - (-1.0), 1.0 - 0.0)  # eq 25: facing the estimate, 
 
 
 def _step(
-    algorithm: Algorithm,
+    algorithm: str,
     t: float,
     memory: np.ndarray,
     obs: Obstacle = THREAT,
@@ -54,21 +54,21 @@ def _step(
 
 def test_no_avoidance_flies_to_the_goal_whatever_it_sees() -> None:
     memory = new_memory(0.3)
-    mode, r_cmd, psi = _step(Algorithm.NONE, 0.0, memory)
+    mode, r_cmd, psi = _step("none", 0.0, memory)
     assert mode == GOAL and psi == pytest.approx(PSI_GOAL, abs=1e-15)
     np.testing.assert_array_equal(r_cmd, GOAL_NED)
     assert memory[1] == -np.inf  # nothing held
 
 
 def test_the_proposed_method_waits_for_the_filter() -> None:
-    mode, r_cmd, psi = _step(Algorithm.PROPOSED, 0.0, new_memory(0.3), ready=False)
+    mode, r_cmd, psi = _step("proposed", 0.0, new_memory(0.3), ready=False)
     assert mode == GOAL and psi == pytest.approx(PSI_GOAL, abs=1e-15)
     np.testing.assert_array_equal(r_cmd, GOAL_NED)
 
 
 def test_the_proposed_method_aims_and_faces_the_estimate() -> None:
     memory = new_memory(0.3)
-    mode, r_cmd, psi = _step(Algorithm.PROPOSED, 2.0, memory, hold_s=0.7, seen=False)
+    mode, r_cmd, psi = _step("proposed", 2.0, memory, hold_s=0.7, seen=False)
     assert mode == AVOID
     np.testing.assert_allclose(r_cmd, AIM, atol=1e-12)
     assert psi == pytest.approx(PSI_THREAT, abs=1e-15)  # atan2 of eq 25 (OPEN-POINTS 3)
@@ -81,7 +81,7 @@ def test_eq_25_uses_the_quadrant_of_atan2(quadrant: tuple[float, float]) -> None
     # the estimate behind the UAV, to either side: arctan of eq 25 alone would face away
     dx, dy = quadrant
     obs = Obstacle(R_UAV + np.array([dx, dy, 0.0]), np.zeros(3), np.zeros(3))
-    mode, _, psi = _step(Algorithm.PROPOSED, 0.0, new_memory(0.0), obs=obs)
+    mode, _, psi = _step("proposed", 0.0, new_memory(0.0), obs=obs)
     assert mode == AVOID and psi == pytest.approx(math.atan2(dy, dx), abs=1e-15)
     assert abs(psi) > math.pi / 2
 
@@ -93,7 +93,7 @@ def test_the_proposed_r_s_is_the_largest_radius_seen_plus_the_margin(
     """A straight pass 3.5 m aside: a threat for r_s = 1.6 + 2 m, not for 1 + 2 m; this
     frame's radius (5 m) is the baseline's, not the proposed method's (eq 18, running max)."""
     obs = Obstacle(np.array([10.0, 3.5, 0.0]), np.array([-1.0, 0, 0]), np.zeros(3))
-    mode, _, _ = _step(Algorithm.PROPOSED, 0.0, new_memory(0.0), obs=obs, r_uav=np.zeros(3),
+    mode, _, _ = _step("proposed", 0.0, new_memory(0.0), obs=obs, r_uav=np.zeros(3),
                        v_uav=np.zeros(3), radius_max=radius_max, radius=5.0)  # fmt: skip
     assert mode == want
 
@@ -102,27 +102,27 @@ def test_the_hold_keeps_the_aim_until_it_ends() -> None:
     """OPEN-POINTS 17: after an avoidance at t = 0 with a 1 s hold, the held aim is flown
     while t < 1 s though no threat is predicted any more; at t = 1 s the goal again."""
     memory = new_memory(0.0)
-    assert _step(Algorithm.PROPOSED, 0.0, memory, hold_s=1.0)[0] == AVOID
-    mode, r_cmd, psi = _step(Algorithm.PROPOSED, 0.9, memory, obs=RECEDING, hold_s=1.0)
+    assert _step("proposed", 0.0, memory, hold_s=1.0)[0] == AVOID
+    mode, r_cmd, psi = _step("proposed", 0.9, memory, obs=RECEDING, hold_s=1.0)
     assert mode == AVOID
     np.testing.assert_allclose(r_cmd, AIM, atol=1e-12)
     assert psi == pytest.approx(math.atan2(31.0, 1.0), abs=1e-15)  # faces the new estimate
     assert memory[1] == 1.0  # the hold is not extended by a frame without a threat
-    mode, r_cmd, psi = _step(Algorithm.PROPOSED, 1.0, memory, obs=RECEDING, hold_s=1.0)
+    mode, r_cmd, psi = _step("proposed", 1.0, memory, obs=RECEDING, hold_s=1.0)
     assert mode == GOAL and psi == pytest.approx(PSI_GOAL, abs=1e-15)
     np.testing.assert_array_equal(r_cmd, GOAL_NED)
 
 
 def test_without_a_hold_the_next_frame_without_a_threat_flies_to_the_goal() -> None:
     memory = new_memory(0.0)
-    assert _step(Algorithm.PROPOSED, 0.0, memory)[0] == AVOID
-    assert _step(Algorithm.PROPOSED, 0.1, memory, obs=RECEDING)[0] == GOAL
+    assert _step("proposed", 0.0, memory)[0] == AVOID
+    assert _step("proposed", 0.1, memory, obs=RECEDING)[0] == GOAL
 
 
 def test_a_held_aim_without_a_track_keeps_the_yaw() -> None:
     memory = new_memory(0.0)
-    _step(Algorithm.PROPOSED, 0.0, memory, hold_s=1.0)
-    mode, r_cmd, psi = _step(Algorithm.PROPOSED, 0.5, memory, ready=False, hold_s=1.0)
+    _step("proposed", 0.0, memory, hold_s=1.0)
+    mode, r_cmd, psi = _step("proposed", 0.5, memory, ready=False, hold_s=1.0)
     assert mode == AVOID and psi == pytest.approx(PSI_THREAT, abs=1e-15)
     np.testing.assert_allclose(r_cmd, AIM, atol=1e-12)
 
@@ -131,7 +131,7 @@ def test_a_held_aim_without_a_track_keeps_the_yaw() -> None:
 def test_near_the_goal_the_yaw_command_is_held(east_m: float, turns: bool) -> None:
     # within 0.5 m (level distance) of the goal the yaw command stays what it was
     r = GOAL_NED + np.array([0.0, east_m, -4.0])
-    mode, _, psi = _step(Algorithm.NONE, 0.0, new_memory(0.3), r_uav=r)
+    mode, _, psi = _step("none", 0.0, new_memory(0.3), r_uav=r)
     assert mode == GOAL
     assert psi == pytest.approx(-math.pi / 2 if turns else 0.3, abs=1e-15)
 
@@ -143,7 +143,7 @@ def test_the_baseline_decides_on_this_frames_sphere(radius: float, want: int) ->
     velocity; inside the cone iff r_s / D > 2.5 / D, i.e. for 3 m, not for 2.3 m."""
     centre = np.array([10.0, 2.5, 0.0])
     memory = new_memory(0.0)
-    mode, r_cmd, psi = _step(Algorithm.BASELINE, 0.0, memory, obs=RECEDING, centre=centre,
+    mode, r_cmd, psi = _step("baseline", 0.0, memory, obs=RECEDING, centre=centre,
                              radius=radius, radius_max=5.0, r_uav=np.zeros(3),
                              v_uav=np.array([2.0, 0, 0]))  # fmt: skip
     assert mode == want
@@ -153,4 +153,4 @@ def test_the_baseline_decides_on_this_frames_sphere(radius: float, want: int) ->
         ang = math.atan2(2.5, 10.0) - math.asin(3.0 / D)  # the level tangent on v's side
         L = math.sqrt(D * D - 9.0)
         np.testing.assert_allclose(r_cmd, [L * math.cos(ang), L * math.sin(ang), 0], atol=1e-9)
-    assert _step(Algorithm.BASELINE, 0.1, memory, seen=False, centre=centre)[0] == GOAL
+    assert _step("baseline", 0.1, memory, seen=False, centre=centre)[0] == GOAL

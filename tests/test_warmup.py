@@ -19,7 +19,8 @@ from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.perception.bounding import bounding_sphere, farthest_pair_in
 from hexavoid.sim.inner_loop import fly
-from hexavoid.sim.loop import sense, perceive, frame_step, run_frames
+from hexavoid.sim.frame import sense, perceive, frame_step
+from hexavoid.sim.loop import run_frames
 import hexavoid.sim.warmup as warmup
 import sys
 if sys.argv[1:] == ["failing-helper"]:

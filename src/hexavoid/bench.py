@@ -28,8 +28,9 @@ from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
+from hexavoid.sim.frame import frame_step, perceive, sense
 from hexavoid.sim.inputs import frame_work, guidance_state, track_state
-from hexavoid.sim.loop import frame_step, perceive, sense, simulate
+from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
@@ -85,8 +86,8 @@ def closed_loop(
 
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     """Wall times (frames, 2) of the sensing and of the perception + filter + guidance of each
-    of ``frames`` LiDAR frames (:func:`~hexavoid.sim.loop.sense`, then
-    :func:`~hexavoid.sim.loop.perceive` and :func:`~hexavoid.sim.loop.frame_step`, as the loop
+    of ``frames`` LiDAR frames (:func:`~hexavoid.sim.frame.sense`, then
+    :func:`~hexavoid.sim.frame.perceive` and :func:`~hexavoid.sim.frame.frame_step`, as the loop
     runs them) on a cloud of ``n_points`` (see :data:`FRAME_CLOUD`)."""
     surface = xyz_rows(sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points))))
     lp, gp = LidarParams(), GuidanceParams()

@@ -18,7 +18,7 @@ from hexavoid.campaign.bound import encounter_bound
 from hexavoid.campaign.montecarlo import Encounter, encounter_scenario, scenario_encounter
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
-from hexavoid.guidance.options import Algorithm
+from hexavoid.guidance.registry import NONE
 from hexavoid.sim.inputs import Nominal, Sighting, sighting_key
 from hexavoid.sim.loop import nominal_flight, simulate_sighted
 from hexavoid.sim.result import SimResult
@@ -38,7 +38,7 @@ def _describe(err: BaseException) -> str:
 
 def error_rows(spec: CampaignSpec, index: int, error: str) -> list[dict[str, Any]]:
     """The rows of scenario ``index`` when it could not be flown at all: ``error`` says why."""
-    return [{"index": index, "algorithm": a.value, "excluded": False, "error": error}
+    return [{"index": index, "algorithm": a, "excluded": False, "error": error}
             for a in spec.algorithms]  # fmt: skip
 
 
@@ -66,7 +66,7 @@ def scenario_rows(
         enc = scenario_encounter(spec, seed, index)
     except Exception as err:  # recorded with its error (e.g. an overflow); the campaign goes on
         return error_rows(spec, index, _describe(err))
-    rows = {a: {"index": index, "algorithm": a.value, **_draw_fields(enc)} for a in spec.algorithms}
+    rows = {a: {"index": index, "algorithm": a, **_draw_fields(enc)} for a in spec.algorithms}
     if enc.excluded:
         return list(rows.values())
     # the run that never avoids first: every other run sees what it saw until it avoids, if it
@@ -75,7 +75,7 @@ def scenario_rows(
     sightings: list[Sighting] = []
     sighting: Sighting | None = None  # the first run's, for the bound's flight by none
     unavoided: SimResult | None = None  # the run by none, which the bound starts from
-    for algo in sorted(spec.algorithms, key=lambda a: a is not Algorithm.NONE):
+    for algo in sorted(spec.algorithms, key=lambda a: a != NONE):
         row = rows[algo]
         wall0 = time.perf_counter()
         try:
@@ -93,7 +93,7 @@ def scenario_rows(
             if fits is None:
                 sightings.append(seen)
             sighting = seen if sighting is None else sighting
-            unavoided = result if algo is Algorithm.NONE else unavoided
+            unavoided = result if algo == NONE else unavoided
             row.update(outcome)
         row["wall_time_s"] = time.perf_counter() - wall0
     if spec.bound:
@@ -113,7 +113,7 @@ def _bound_fields(
 ) -> dict[str, float]:  # fmt: skip
     """The encounter's avoidability bound (:mod:`hexavoid.campaign.bound`), from its run by
     ``none`` (``unavoided``; flown here when the campaign does not fly ``none``)."""
-    sc = encounter_scenario(spec, index, enc, Algorithm.NONE)
+    sc = encounter_scenario(spec, index, enc, NONE)
     if unavoided is None:
         if sighting is not None and sighting.depends_on != sighting_key(sc):
             sighting = None  # measured by another model (robust's): fly it unsighted

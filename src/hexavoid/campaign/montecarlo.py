@@ -17,7 +17,6 @@ from typing import NamedTuple
 import numpy as np
 
 from hexavoid.campaign.spec import CampaignSpec, DrawSpec
-from hexavoid.guidance.options import Algorithm
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.sim.scenario import ObstacleConfig, Scenario
 from hexavoid.vehicle.dynamics import N_STATE
@@ -189,7 +188,7 @@ def scenario_encounter(spec: CampaignSpec, seed: int, index: int) -> Encounter:
     return draw_encounter(scenario_rng(seed, index), spec)
 
 
-def encounter_scenario(spec: CampaignSpec, index: int, enc: Encounter, algo: Algorithm) -> Scenario:
+def encounter_scenario(spec: CampaignSpec, index: int, enc: Encounter, algo: str) -> Scenario:
     """The base scenario with the drawn obstacle, flown by ``algo``."""
     base = spec.base
     obstacle = ObstacleConfig(

@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 from pydantic import (
     Field,
     SerializerFunctionWrapHandler,
-    Strict,
     ValidationError,
     model_serializer,
     model_validator,
@@ -26,7 +25,8 @@ from pydantic import (
 
 from hexavoid.campaign.encounters import MAX_ENCOUNTERS, EncounterTable, read_encounter_table
 from hexavoid.errors import elide
-from hexavoid.guidance.options import Algorithm
+from hexavoid.guidance.options import AlgorithmName
+from hexavoid.guidance.registry import PROPOSED
 from hexavoid.sim.budget import check_drawn_obstacle
 from hexavoid.sim.scenario import (
     DEFAULT_POINT_SPACING_M,
@@ -149,9 +149,7 @@ class CampaignSpec(Model):
     # default of --n; with [encounters], the table's size
     n_scenarios: int = Field(default=500, ge=1, le=MAX_SCENARIOS)
     seed: int = Field(default=0, ge=0, le=MAX_SEED)  # default of --seed
-    algorithms: list[Annotated[Algorithm, Strict(False)]] = Field(
-        default=[Algorithm.PROPOSED], min_length=1
-    )
+    algorithms: list[AlgorithmName] = Field(default=[PROPOSED], min_length=1)
     series_period_s: PositiveFloat = 0.1  # period of the stored separation-vs-time series
     bound: bool = False  # each encounter's avoidability bound in its rows (campaign.bound)
     base: Scenario
@@ -198,7 +196,7 @@ class CampaignSpec(Model):
     @model_validator(mode="after")
     def _consistent(self) -> CampaignSpec:
         if len(set(self.algorithms)) != len(self.algorithms):
-            raise ValueError(f"algorithms: listed twice in {[a.value for a in self.algorithms]}")
+            raise ValueError(f"algorithms: listed twice in {self.algorithms}")
         if self.base.obstacles:
             raise ValueError("base.obstacles: not allowed in a campaign; the obstacle is drawn")
         self.series_stride  # noqa: B018 - raises ValueError when the periods do not nest

@@ -13,21 +13,20 @@ import math
 import numpy as np
 
 from hexavoid.guidance.baseline import baseline_decision
-from hexavoid.guidance.options import G_ROBUST, Algorithm
+from hexavoid.guidance.options import G_ROBUST
 from hexavoid.guidance.proposed import AVOID, GOAL, proposed_decision
+from hexavoid.guidance.registry import A_BASELINE, A_PROPOSED, A_ROBUST, entry
 from hexavoid.guidance.robust import goal_command, robust_decision
 from hexavoid.jit import copy_into, njit
 
-__all__ = ["guidance_step", "new_memory", "algorithm_code", "GOAL", "AVOID"]
+__all__ = ["guidance_step", "yaw_command", "new_memory", "algorithm_code", "GOAL", "AVOID"]
 
-A_PROPOSED, A_BASELINE, A_NONE, A_ROBUST = 0, 1, 2, 3
-_CODES = {Algorithm.PROPOSED: A_PROPOSED, Algorithm.BASELINE: A_BASELINE, Algorithm.NONE: A_NONE,
-          Algorithm.ROBUST: A_ROBUST}  # fmt: skip
 _YAW_TO_GOAL_MIN_M = 0.5  # closer than this to the goal, the yaw command is held
 
 
-def algorithm_code(algorithm: Algorithm) -> int:
-    return _CODES[algorithm]
+def algorithm_code(algorithm: str) -> int:
+    """The branch of :func:`guidance_step` that flies ``algorithm`` (the registry's code)."""
+    return entry(algorithm).code
 
 
 def new_memory(psi0_rad: float) -> np.ndarray:
@@ -67,6 +66,15 @@ def guidance_step(
         mode, aim = AVOID, memory[2:5].copy()
     else:
         aim = to_goal
+    return mode, aim, yaw_command(mode, facing, fx, fy, r_uav, goal_ned, memory)
+
+
+@njit
+def yaw_command(mode: int, facing: bool, fx: float, fy: float, r_uav: np.ndarray,
+                goal_ned: np.ndarray, memory: np.ndarray) -> float:  # fmt: skip
+    """The yaw command [rad] (``memory[0]``, updated): while avoiding and ``facing``, the
+    LiDAR faces the point (fx, fy) [m, NED] (the obstacle's centre); toward the goal
+    otherwise, held within 0.5 m of it; else the one held."""
     if mode == AVOID:
         if facing:  # eq 25 with atan2 (OPEN-POINTS 3): the LiDAR faces the obstacle's centre
             memory[0] = math.atan2(fy - r_uav[1], fx - r_uav[0])
@@ -74,4 +82,4 @@ def guidance_step(
         dx, dy = goal_ned[0] - r_uav[0], goal_ned[1] - r_uav[1]
         if math.hypot(dx, dy) > _YAW_TO_GOAL_MIN_M:
             memory[0] = math.atan2(dy, dx)  # +x_b toward the goal (Section 6.1)
-    return mode, aim, memory[0]
+    return memory[0]

@@ -7,27 +7,23 @@ chosen is stated as ours. A profile only fills the fields a scenario leaves unse
 
 from __future__ import annotations
 
-from enum import StrEnum
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
+from hexavoid.guidance.registry import PROPOSED, check_name
 from hexavoid.guidance.robust_params import RobustParams
 from hexavoid.validation import Model, PositiveFloat
 
-__all__ = ["Algorithm", "GuidanceParams", "PROFILES", "pack_guidance", "MAX_CANDIDATES",
+__all__ = ["AlgorithmName", "GuidanceParams", "PROFILES", "pack_guidance", "MAX_CANDIDATES",
            "MAX_GRID_POINTS", "G_ROBUST"]  # fmt: skip
 
 MAX_CANDIDATES = 10_000  # aiming points on the tangent circle (the paper's profile: 36)
 MAX_GRID_POINTS = 1_000_000  # of the detection and the pruning grids, each (paper: 300, 10)
-
-
-class Algorithm(StrEnum):
-    PROPOSED = "proposed"  # Section 5
-    BASELINE = "baseline"  # the previous collision-cone method [37] (OPEN-POINTS 21)
-    NONE = "none"  # fly to the goal: the reference for what avoidance bought
-    ROBUST = "robust"  # ours, not the paper's: guidance/robust.py, docs/robust.md
+# an algorithm of the registry (guidance/registry.py): proposed, baseline, none, robust, and
+# the compiled decisions of entry points
+AlgorithmName = Annotated[str, AfterValidator(check_name)]
 
 
 # Values of the open points, by profile. "paper": the literal reading.
@@ -56,7 +52,7 @@ _PAPER = PROFILES["paper"]
 class GuidanceParams(Model):
     """The ``[guidance]`` section of a scenario."""
 
-    algorithm: Algorithm = Field(default=Algorithm.PROPOSED, strict=False)
+    algorithm: AlgorithmName = PROPOSED
     profile: Literal["paper"] = "paper"
     safety_margin_m: PositiveFloat = 2.0  # d_sm (Table 1)
     detect_horizon_s: PositiveFloat = 30.0  # max Delta t_d (Table 1)

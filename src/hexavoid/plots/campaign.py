@@ -51,7 +51,7 @@ def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
     spec = store.spec
     shown = min(n, MAX_LINES)
     table = store.read(["separation_m", "collided"], shown)
-    algos = [a.value for a in spec.algorithms]
+    algos = list(spec.algorithms)
     fig = new_figure(5.0 * len(algos), 4.0, left_in=0.75, wspace=0.08)
     axes = fig.subplots(1, len(algos), sharex=True, sharey=True, squeeze=False)[0]
     d_sm = spec.base.guidance.safety_margin_m
@@ -78,7 +78,7 @@ def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
     table = store.read(["min_separation_m"], n)
     fig = new_figure(6.0, 4.0, top_in=0.2)
     ax = fig.subplots()
-    for k, algo in enumerate(a.value for a in spec.algorithms):
+    for k, algo in enumerate(spec.algorithms):
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sep = np.sort(sub.column("min_separation_m").drop_null().to_numpy())
         if sep.size:  # widths and dashes keep identical curves apart
@@ -113,7 +113,7 @@ def _bound(store: CampaignStore, n: int, path: Path) -> None:
     labels = ["none escapes", *ranges, "2 or more"]
     width = 0.8 / len(spec.algorithms)
     top = 0.0
-    for k, algo in enumerate(a.value for a in spec.algorithms):
+    for k, algo in enumerate(spec.algorithms):
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sub = sub.filter(pc.and_(pc.invert(sub.column("excluded").fill_null(False)),
                                  pc.is_null(sub.column("error"))))  # fmt: skip

@@ -13,7 +13,8 @@ import numpy as np
 
 from hexavoid.estimation.track import Track
 from hexavoid.guidance.command import algorithm_code, new_memory
-from hexavoid.guidance.options import Algorithm, GuidanceParams, pack_guidance
+from hexavoid.guidance.options import GuidanceParams, pack_guidance
+from hexavoid.guidance.registry import entry
 from hexavoid.guidance.robust_params import pack_robust, robust_estimator
 from hexavoid.params import EstimatorParams
 from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, farthest_pair_work
@@ -80,9 +81,9 @@ def build_world(sc: Scenario) -> World:
 
 def frame_work(surfaces: tuple) -> tuple:
     """The scratch space of a frame, allocated once a run: for the LiDAR test
-    (:func:`~hexavoid.sim.loop.sense`) room for every point of the ``surfaces`` (each (3, n))
+    (:func:`~hexavoid.sim.frame.sense`) room for every point of the ``surfaces`` (each (3, n))
     and a flag for each, and the farthest-pair search's arrays for as many points
-    (:func:`~hexavoid.sim.loop.frame_step`)."""
+    (:func:`~hexavoid.sim.frame.frame_step`)."""
     n = max(1, sum(s.shape[1] for s in surfaces))
     return (np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n)
 
@@ -110,7 +111,7 @@ def guidance_state(
 def enclose_code(gp: GuidanceParams) -> int:
     """The perception code of ``perceive``: ``robust`` fits a sphere (its ``measurement``),
     the others bound the points as ``[guidance] bounding`` says."""
-    if gp.algorithm is Algorithm.ROBUST and gp.robust.measurement == "sphere_fit":
+    if entry(gp.algorithm).models == "robust" and gp.robust.measurement == "sphere_fit":
         return ENCLOSE_SPHERE_FIT
     return ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR
 
@@ -218,7 +219,7 @@ def loop_inputs(
     if sighting is not None and sighting.depends_on != _sighting_dependencies(sc):
         raise ValueError("the sighting was made of other obstacles, or by another LiDAR")
     vehicle = flight_params(sc)
-    robust = gp.algorithm is Algorithm.ROBUST
+    robust = entry(gp.algorithm).models == "robust"
     if nominal is not None and nominal.depends_on != _flight_dependencies(vehicle, dt, spf):
         raise ValueError("the nominal flight was flown by another vehicle or controller")
     return LoopInputs(

@@ -24,12 +24,14 @@ import numpy as np
 
 from hexavoid.estimation.track import track_step
 from hexavoid.guidance.command import guidance_step
-from hexavoid.guidance.options import Algorithm, GuidanceParams
+from hexavoid.guidance.options import GuidanceParams
+from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.farthest_pair import farthest_pair_in
+from hexavoid.sim.frame import frame_step, sense
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
-from hexavoid.sim.loop import frame_step, result_of, run_frames, sense, simulate
+from hexavoid.sim.loop import result_of, run_frames, simulate
 from hexavoid.sim.result import ExitStatus
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, UavConfig
 from hexavoid.vehicle.dynamics import velocity_ned
@@ -39,13 +41,13 @@ __all__ = [
 ]  # fmt: skip
 
 
-def warm_up_scenario(algorithm: Algorithm) -> Scenario:
+def warm_up_scenario(algorithm: str) -> Scenario:
     """A hovering UAV and a sphere seen at once, then leaving the range: in under a second it
     calls the sensing, bounding, filter (with and without a measurement), guidance decision
     and 100 Hz kernels."""
     start = (0.0, 0.0, -3.0)
     return Scenario(
-        name=f"warm-up-{algorithm.value}",
+        name=f"warm-up-{algorithm}",
         duration_s=1.0,
         uav=UavConfig(position_ned_m=start, goal_ned_m=start),
         obstacles=[
@@ -83,14 +85,14 @@ COMPILE_PARTS = ("perception", "decision", "flight", "frame")
 def compile_part(part: str) -> None:
     """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
     called with the argument types the loop calls them with: ``"perception"`` (sensing, the
-    farthest pair; :func:`~hexavoid.sim.loop.perceive` and the bounding sphere are inlined
+    farthest pair; :func:`~hexavoid.sim.frame.perceive` and the bounding sphere are inlined
     into the loop), ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps, their
-    trace and its summary) or ``"frame"`` (:func:`~hexavoid.sim.loop.frame_step`, which calls
+    trace and its summary) or ``"frame"`` (:func:`~hexavoid.sim.frame.frame_step`, which calls
     the decision's). A call that drifted from the loop's would only make the loop compile that
     kernel again itself: a slower cold start, the same results."""
     if part not in COMPILE_PARTS:
         raise ValueError(f"unknown part {part!r}: one of {', '.join(COMPILE_PARTS)}")
-    sc = warm_up_scenario(Algorithm.PROPOSED)
+    sc = warm_up_scenario(PROPOSED)
     world = build_world(sc)
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
@@ -163,5 +165,5 @@ def warm_up(notice_after_s: float = 3.0) -> None:
     with notice_if_slow(notice_after_s, COLD_NOTICE):
         if jit_enabled() and _cache_is_cold():
             _compile_on_two_cores()
-        for algorithm in (Algorithm.PROPOSED, Algorithm.BASELINE):
+        for algorithm in (PROPOSED, BASELINE):
             simulate(warm_up_scenario(algorithm))

@@ -1,0 +1,230 @@
+"""The stages of one LiDAR frame, compiled, shared by the compiled loop
+(:func:`hexavoid.sim.loop.run_frames`) and the Python-driven one
+(:class:`hexavoid.sim.stepper.Stepper`), which call them in the same order:
+
+``observe`` (sense and perceive, or copy a sighting) -> ``track_frame`` (the filter) ->
+a decision (``decide_builtin`` or a plugin's) -> ``record_frame`` -> ``ends_at_goal`` (the
+stop rule) -> ``advance`` (the frame's 100 Hz steps, flown or copied from a nominal flight).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready, track_step
+from hexavoid.guidance.command import AVOID, guidance_step
+from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
+from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
+from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
+from hexavoid.sim.inner_loop import fly
+from hexavoid.sim.trace import (
+    FRAME_CMD,
+    FRAME_EST,
+    FRAME_MEAS,
+    FRAME_MEAS_R,
+    FRAME_MODE,
+    FRAME_N_VISIBLE,
+    FRAME_R_S,
+)
+
+__all__ = ["sense", "perceive", "observe", "track_frame", "decide_builtin", "frame_step",
+           "record_frame", "ends_at_goal", "advance"]  # fmt: skip
+
+
+@njit
+def sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
+          lid: np.ndarray, buf: tuple) -> np.ndarray:  # fmt: skip
+    """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf[0]`` (``buf`` of
+    :func:`~hexavoid.sim.inputs.frame_work`); spheres out of reach are skipped."""
+    points, inside = buf
+    total = 0
+    for i in range(radii.shape[0]):
+        if could_see_sphere(centres[i, f], radii[i], x, lid):
+            total += visible_points_into(surfaces[i], centres[i, f], x, lid, points[total:],
+                                         inside)  # fmt: skip
+    return points[:total]
+
+
+@njit_inline
+def perceive(pts: np.ndarray, enclose: int, fp_work: tuple) -> tuple[bool, np.ndarray, float]:
+    """Whether the LiDAR returned any of the points ``pts`` (n, 3), and their bounding
+    sphere's centre [m, NED] and radius [m] (zeros when none), or with ``ENCLOSE_SPHERE_FIT``
+    the fitted sphere's (``robust``). ``fp_work`` is :func:`farthest_pair_work` of enough
+    points."""
+    if pts.shape[0] == 0:
+        return False, np.zeros(3), 0.0
+    if enclose == ENCLOSE_SPHERE_FIT:
+        centre, radius = sphere_fit(pts, fp_work)
+    else:
+        centre, radius = bounding_sphere(pts, enclose, fp_work)
+    return True, centre, radius
+
+
+@njit
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same number, the sign of a zero included (NaN never is)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@njit
+def _same_state(x: np.ndarray, states: np.ndarray, k: int) -> bool:
+    for i in range(x.shape[0]):
+        if not _same(x[i], states[k, i]):
+            return False
+    return True
+
+
+@njit
+def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
+    """Whether ``sighted`` (a :class:`~hexavoid.sim.inputs.Sighting`'s frames) started frame
+    ``f`` (first step ``k0``) in the state ``x``, and so saw what this run sees in it."""
+    states, _, n_frames = sighted
+    return f < n_frames and _same_state(x, states, k0)
+
+
+@njit
+def observe(
+    x: np.ndarray, f: int, k0: int, sighted: tuple, surfaces: tuple, centres: np.ndarray,
+    radii: np.ndarray, lid: np.ndarray, enclose: int, work: tuple,
+) -> tuple[int, bool, np.ndarray, float]:  # fmt: skip
+    """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: ``(n_points,
+    seen, centre [m, NED], radius [m])``, copied from ``sighted`` when it started the frame in
+    the same state, else sensed and perceived."""
+    if _seen_before(sighted, f, k0, x):
+        saw = sighted[1][f]
+        n_seen = int(saw[FRAME_N_VISIBLE])
+        if n_seen > 0:
+            return n_seen, True, saw[FRAME_MEAS : FRAME_MEAS + 3].copy(), saw[FRAME_MEAS_R]
+        return n_seen, False, np.zeros(3), 0.0
+    pts = sense(x, f, surfaces, centres, radii, lid, work[0])
+    seen, centre, radius = perceive(pts, enclose, work[1])
+    return pts.shape[0], seen, centre, radius
+
+
+@njit
+def track_frame(seen: bool, centre: np.ndarray, radius: float, track: tuple) -> None:
+    """Advance the track (the ``track`` tuple of :func:`~hexavoid.sim.inputs.track_state`)
+    one frame with this frame's measurement."""
+    xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = track
+    track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first, update_first)
+
+
+@njit
+def decide_builtin(
+    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
+    track: tuple, guidance: tuple,
+) -> tuple[int, np.ndarray, float]:  # fmt: skip
+    """The built-in algorithm's decision (``guidance``'s code) on the tracked frame:
+    ``(mode, r_cmd_ned, psi_cmd)``."""
+    xh, meta, delay = track[0], track[2], track[9]
+    algorithm, opts, goal, d_sm, hold_s, memory = guidance
+    return guidance_step(
+        algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
+        seen, centre, radius, d_sm, hold_s, opts, goal, memory,
+    )  # fmt: skip
+
+
+@njit
+def frame_step(
+    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
+    track: tuple, guidance: tuple,
+) -> tuple[int, np.ndarray, float]:  # fmt: skip
+    """One LiDAR frame after perception (:func:`perceive`): estimate, decide. Returns the
+    guidance mode, r_cmd_ned and psi_cmd."""
+    track_frame(seen, centre, radius, track)
+    return decide_builtin(seen, centre, radius, x, v_ned, t_s, track, guidance)
+
+
+@njit
+def record_frame(
+    row: np.ndarray, mode: int, r_cmd: np.ndarray, psi_cmd: float, n_seen: int, seen: bool,
+    centre: np.ndarray, radius: float, track: tuple, safety_margin_m: float,
+) -> None:  # fmt: skip
+    """Write the frame's row (:mod:`hexavoid.sim.trace`'s ``FRAME_*`` columns): the command,
+    the estimate and r_s once the track started, the measurement when points were seen."""
+    xh, meta = track[0], track[2]
+    copy_into(row[FRAME_CMD : FRAME_CMD + 3], r_cmd)
+    row[FRAME_CMD + 3] = psi_cmd
+    if meta[M_STARTED] > 0.0:
+        copy_into(row[FRAME_EST:FRAME_MEAS], xh)
+        row[FRAME_R_S] = meta[M_RADIUS] + safety_margin_m
+    if seen:
+        copy_into(row[FRAME_MEAS : FRAME_MEAS + 3], centre)
+        row[FRAME_MEAS_R] = radius
+    row[FRAME_N_VISIBLE], row[FRAME_MODE] = n_seen, mode
+
+
+@njit
+def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
+           velocities: np.ndarray) -> bool:  # fmt: skip
+    """True when every obstacle is moving away from the UAV (its range is opening)."""
+    for i in range(centres.shape[0]):
+        rate = 0.0
+        for k in range(3):
+            rate += (centres[i, f, k] - x[k]) * (velocities[i, f, k] - v_ned[k])
+        if rate <= 0.0:
+            return False
+    return True
+
+
+@njit
+def ends_at_goal(
+    stop: tuple, mode: int, f: int, k0: int, x: np.ndarray, v_ned: np.ndarray, goal: np.ndarray,
+    centres: np.ndarray, velocities: np.ndarray, states: np.ndarray, wrenches: np.ndarray,
+    velocities_ned: np.ndarray,
+) -> bool:  # fmt: skip
+    """The stop rule ``goal_and_clear`` (``stop`` = (on, tolerance_m, speed_mps)): near the
+    goal, slow, not avoiding, every range opening. When it holds, step ``k0`` is recorded as
+    the run's last (it flies no wrench) and True is returned."""
+    stop_at_goal, tol_m, speed_mps = stop
+    if (
+        stop_at_goal and mode != AVOID and f > 0
+        and math.sqrt((x[0] - goal[0]) ** 2 + (x[1] - goal[1]) ** 2 + (x[2] - goal[2]) ** 2)
+        <= tol_m
+        and math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2) < speed_mps
+        and _clear(x, v_ned, f, centres, velocities)
+    ):  # fmt: skip
+        copy_into(states[k0], x)
+        copy_into(velocities_ned[k0], v_ned)
+        fill_nan(wrenches[k0 : k0 + 1])  # the step the stop rule ended on flies no wrench
+        return True
+    return False
+
+
+@njit
+def _follows(nominal: tuple, f: int, k0: int, x: np.ndarray, r_cmd: np.ndarray,
+             psi_cmd: float) -> bool:  # fmt: skip
+    """Whether frame ``f`` (first step ``k0``) starts in the state and with the command of
+    ``nominal`` (:func:`~hexavoid.sim.loop.nominal_flight`), and ``nominal`` holds the state
+    after it."""
+    states, _, _, frames, n_frames = nominal
+    if f + 1 >= n_frames or not _same(psi_cmd, frames[f, FRAME_CMD + 3]):
+        return False
+    for i in range(3):
+        if not _same(r_cmd[i], frames[f, FRAME_CMD + i]):
+            return False
+    return _same_state(x, states, k0)
+
+
+@njit
+def advance(
+    x: np.ndarray, f: int, k0: int, spf: int, dt: float, r_cmd: np.ndarray, psi_cmd: float,
+    vehicle: tuple, nominal: tuple, states: np.ndarray, wrenches: np.ndarray,
+    velocities_ned: np.ndarray,
+) -> tuple[np.ndarray, bool]:  # fmt: skip
+    """The frame's ``spf`` steps of ``dt`` [s] from state ``x`` holding the command, recorded
+    from row ``k0``: copied from ``nominal`` when it flew them from the same state with the
+    same command, else flown. Returns the state after them and False on divergence."""
+    if _follows(nominal, f, k0, x, r_cmd, psi_cmd):
+        for k in range(k0, k0 + spf):
+            copy_into(states[k], nominal[0][k])
+            copy_into(wrenches[k], nominal[1][k])
+            copy_into(velocities_ned[k], nominal[2][k])
+        return nominal[0][k0 + spf].copy(), True
+    veh, ctl, B, B_pinv = vehicle
+    steps = slice(k0, k0 + spf)
+    return fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[steps], wrenches[steps],
+               velocities_ned[steps])  # fmt: skip
