@@ -2,7 +2,8 @@
 
 This is the function that executors run (local processes or Dask workers): it depends only
 on its arguments, so a scenario's row is the same wherever and with whatever it is batched.
-A scenario that raises is recorded with its error; the rest of the batch goes on.
+A scenario that raises is recorded with its error; the rest of the batch goes on. So is a
+plugin's (``spec.plugin``, flown by the object ``plugin``): ``"PluginError: <its message>"``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from hexavoid.campaign.bound import encounter_bound
 from hexavoid.campaign.montecarlo import Encounter, encounter_scenario, scenario_encounter
 from hexavoid.campaign.spec import CampaignSpec
 from hexavoid.campaign.store import SCHEMA
+from hexavoid.guidance.contract import PluginError
 from hexavoid.guidance.registry import NONE
 from hexavoid.sim.inputs import Nominal, Sighting, sighting_key
 from hexavoid.sim.loop import nominal_flight, simulate_sighted
@@ -39,7 +41,7 @@ def _describe(err: BaseException) -> str:
 def error_rows(spec: CampaignSpec, index: int, error: str) -> list[dict[str, Any]]:
     """The rows of scenario ``index`` when it could not be flown at all: ``error`` says why."""
     return [{"index": index, "algorithm": a, "excluded": False, "error": error}
-            for a in spec.algorithms]  # fmt: skip
+            for a in spec.flown]  # fmt: skip
 
 
 def _draw_fields(enc: Encounter) -> dict[str, Any]:
@@ -57,16 +59,18 @@ def _draw_fields(enc: Encounter) -> dict[str, Any]:
 
 
 def scenario_rows(
-    spec: CampaignSpec, seed: int, index: int, nominal: Nominal | None = None
-) -> list[dict[str, Any]]:
+    spec: CampaignSpec, seed: int, index: int, nominal: Nominal | None = None,
+    plugin: Any = None,
+) -> list[dict[str, Any]]:  # fmt: skip
     """The rows of scenario ``index``, one per algorithm, all on the same encounter;
     ``nominal``, the :func:`~hexavoid.sim.loop.nominal_flight` of ``spec.base``, saves time,
-    as does the sighting of its first run, given to the others."""
+    as does the sighting of its first run, given to the others. ``plugin`` flies the row
+    of ``spec.plugin`` (:func:`~hexavoid.guidance.plugin.as_plugin`), measuring as ``none``."""
     try:
         enc = scenario_encounter(spec, seed, index)
     except Exception as err:  # recorded with its error (e.g. an overflow); the campaign goes on
         return error_rows(spec, index, _describe(err))
-    rows = {a: {"index": index, "algorithm": a, **_draw_fields(enc)} for a in spec.algorithms}
+    rows = {a: {"index": index, "algorithm": a, **_draw_fields(enc)} for a in spec.flown}
     if enc.excluded:
         return list(rows.values())
     # the run that never avoids first: every other run sees what it saw until it avoids, if it
@@ -75,14 +79,17 @@ def scenario_rows(
     sightings: list[Sighting] = []
     sighting: Sighting | None = None  # the first run's, for the bound's flight by none
     unavoided: SimResult | None = None  # the run by none, which the bound starts from
-    for algo in sorted(spec.algorithms, key=lambda a: a != NONE):
+    for algo in sorted(spec.flown, key=lambda a: a != NONE):
         row = rows[algo]
         wall0 = time.perf_counter()
         try:
-            sc = encounter_scenario(spec, index, enc, algo)
+            by_plugin = algo == spec.plugin
+            if by_plugin and plugin is None:
+                raise PluginError(f"{algo}: the campaign was not given its plugin")
+            sc = encounter_scenario(spec, index, enc, NONE if by_plugin else algo)
             key = sighting_key(sc)
             fits = next((s for s in sightings if s.depends_on == key), None)
-            result, seen = simulate_sighted(sc, nominal, fits)
+            result, seen = simulate_sighted(sc, nominal, fits, plugin if by_plugin else None)
             outcome = {k: result.summary[k] for k in _OUTCOME}
             outcome["separation_m"] = result.trace["separation_m"][:: spec.series_stride].astype(
                 np.float32
@@ -122,11 +129,15 @@ def _bound_fields(
     return {"bound_min_separation_m": b.min_separation_m, "bound_slack_s": b.slack_s}
 
 
-def run_batch(spec: CampaignSpec, seed: int, indices: Sequence[int]) -> pa.Table:
-    """The rows of every scenario in ``indices``, in :data:`~hexavoid.campaign.store.SCHEMA`."""
+def run_batch(
+    spec: CampaignSpec, seed: int, indices: Sequence[int], plugin: Any = None
+) -> pa.Table:
+    """The rows of every scenario in ``indices``, in :data:`~hexavoid.campaign.store.SCHEMA`;
+    ``plugin`` flies ``spec.plugin``'s rows."""
     try:
         nominal: Nominal | None = nominal_flight(spec.base)
     except Exception:  # noqa: BLE001 - then every run raises too, and its row says why
         nominal = None
-    rows = [row for index in indices for row in scenario_rows(spec, seed, int(index), nominal)]
+    rows = [row for index in indices
+            for row in scenario_rows(spec, seed, int(index), nominal, plugin)]  # fmt: skip
     return pa.Table.from_pylist(rows, schema=SCHEMA)

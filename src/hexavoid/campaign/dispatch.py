@@ -21,6 +21,7 @@ for ever for a peer that accepts and never answers its handshake).
 from __future__ import annotations
 
 import math
+import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -60,12 +61,12 @@ class Backend:
     died: tuple[type[BaseException], ...] = field(default=())
 
 
-def _run_batch(spec: CampaignSpec, seed: int, indices: list[int]) -> pa.Table:
+def _run_batch(spec: CampaignSpec, seed: int, indices: list[int], plugin: Any = None) -> pa.Table:
     """:func:`hexavoid.campaign.batch.run_batch`, imported where it runs: with a Dask
     cluster this process never needs the compiled kernels."""
     from hexavoid.campaign.batch import run_batch
 
-    return run_batch(spec, seed, indices)
+    return run_batch(spec, seed, indices, plugin)
 
 
 @contextmanager
@@ -106,6 +107,18 @@ def _within(seconds: float, what: str, fn: Any) -> Any:
     return box["value"]
 
 
+def ship_by_value(plugin: Any) -> None:
+    """Pickle the module of ``plugin`` (a :class:`~hexavoid.guidance.plugin.Plugin`) by value
+    for Dask's workers, which may not have it: what it imports they must have."""
+    import cloudpickle
+
+    source = plugin.source
+    module = sys.modules.get((source if isinstance(source, type) else type(source)).__module__)
+    if module is not None and module.__name__ != "__main__" and not module.__name__.startswith(
+            "hexavoid."):  # fmt: skip
+        cloudpickle.register_pickle_by_value(module)
+
+
 @contextmanager
 def dask_backend(scheduler: str) -> Iterator[Backend]:
     """The workers of the Dask scheduler at ``scheduler``."""
@@ -137,9 +150,11 @@ def _failed_table(spec: CampaignSpec, index: int) -> pa.Table:
 def execute(
     spec: CampaignSpec, seed: int, missing: np.ndarray, store: CampaignStore,
     backend: Backend, batch_size: int | None, progress: Progress, fly: Any = _run_batch,
+    plugin: Any = None,
 ) -> None:  # fmt: skip
     """Fly the scenarios ``missing`` (sorted indices) and store each batch as it finishes.
-    ``fly(spec, seed, indices)`` makes a batch's table in a worker (``run_batch``)."""
+    ``fly(spec, seed, indices)`` makes a batch's table in a worker (``run_batch``); with a
+    ``plugin``, ``fly(spec, seed, indices, plugin)`` (pickled with each batch)."""
     cost_s = math.inf  # estimated seconds per scenario on one worker; first batches are 1
     pos = 0
     pending: dict[Future[pa.Table], tuple[list[int], bool]] = {}  # chunk, flown alone
@@ -147,7 +162,8 @@ def execute(
 
     def submit(chunk: list[int], alone: bool) -> None:
         try:
-            pending[backend.executor.submit(fly, spec, seed, chunk)] = (chunk, alone)
+            extra = () if plugin is None else (plugin,)
+            pending[backend.executor.submit(fly, spec, seed, chunk, *extra)] = (chunk, alone)
         except BrokenProcessPool:  # it broke before this batch reached it
             suspects.appendleft(chunk) if alone else suspects.append(chunk)
             raise

@@ -14,12 +14,14 @@ from typing import Any
 
 import numpy as np
 
-from hexavoid.campaign.dispatch import dask_backend, execute, local_backend
+from hexavoid.campaign.dispatch import dask_backend, execute, local_backend, ship_by_value
 from hexavoid.campaign.progress import Progress
 from hexavoid.campaign.spec import MAX_SCENARIOS, MAX_SEED, CampaignSpec, load_campaign_spec
 from hexavoid.campaign.store import CampaignStore
 from hexavoid.errors import UserError, elide
 from hexavoid.forking import usable_cores
+from hexavoid.guidance.plugin import as_plugin
+from hexavoid.guidance.registry import names
 from hexavoid.outdir import writer_lock
 
 __all__ = ["run_campaign", "max_workers", "MAX_WORKERS_PER_CORE", "MAX_BATCH_SIZE"]
@@ -37,7 +39,7 @@ def run_campaign(
     spec: CampaignSpec | str | Path, *, n: int | None = None, seed: int | None = None,
     workers: int | None = None, scheduler: str | None = None, out: Path, force: bool = False,
     progress: bool = True, batch_size: int | None = None, restart_other_code: bool = False,
-    repair: bool = False,
+    repair: bool = False, plugin: Any = None,
 ) -> dict[str, Any]:  # fmt: skip
     """Run (or resume) a campaign into the folder ``out``; returns the summary it wrote.
 
@@ -47,8 +49,11 @@ def run_campaign(
     scenarios per task (default: sized from the measured cost). Scenarios already in ``out``
     are kept, unless other hexavoid code wrote them (refused, or with ``restart_other_code``
     cleared); ``force`` deletes what hexavoid wrote in ``out`` first; ``repair`` sets aside
-    the batch files that fail the store's check and flies their scenarios again. Refused
-    (:class:`UserError`) while another process writes to ``out``.
+    the batch files that fail the store's check and flies their scenarios again. ``plugin``
+    (a class, an instance or ``load_plugin("package.module:Class")``; ``docs/plugins.md``)
+    is flown beside the spec's algorithms on the same encounters, under its name; a run in
+    which it raises is a failed row with its error. Refused (:class:`UserError`) while
+    another process writes to ``out``.
     """
     wall0 = time.perf_counter()
     if not isinstance(spec, CampaignSpec):
@@ -63,6 +68,14 @@ def run_campaign(
     if spec.encounters is not None and n > spec.encounters.n_encounters:
         raise UserError(f"--n {n}: the encounter table {elide(spec.encounters.file)} holds only "
                         f"{spec.encounters.n_encounters} encounters")  # fmt: skip
+    if plugin is not None:
+        plugin = as_plugin(plugin)
+        if plugin.name in (*names(), *spec.algorithms):
+            raise UserError(f"--plugin: its name {plugin.name!r} is an algorithm's already; "
+                            "give the class a name attribute of its own")  # fmt: skip
+        spec = spec.model_copy(update={"plugin": plugin.name})
+        if scheduler is not None:
+            ship_by_value(plugin)
     if workers is not None and scheduler is not None:
         raise UserError("--workers and --scheduler: give one (a cluster brings its own workers)")
     with writer_lock(out, "campaign"):
@@ -79,7 +92,7 @@ def run_campaign(
             )
             with backend as b, Progress(spec.name, n, n_resumed, enabled=progress) as bar:
                 slots = b.slots
-                execute(spec, seed, missing, store, b, batch_size, bar)
+                execute(spec, seed, missing, store, b, batch_size, bar, plugin=plugin)
         from hexavoid.campaign.summary import SUMMARY_COLUMNS, summarise  # not on the start's path
 
         table = store.read(SUMMARY_COLUMNS, n)

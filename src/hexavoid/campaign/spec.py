@@ -152,6 +152,9 @@ class CampaignSpec(Model):
     algorithms: list[AlgorithmName] = Field(default=[PROPOSED], min_length=1)
     series_period_s: PositiveFloat = 0.1  # period of the stored separation-vs-time series
     bound: bool = False  # each encounter's avoidability bound in its rows (campaign.bound)
+    # the name of the Python plugin flown beside ``algorithms`` (docs/plugins.md): set by
+    # run_campaign(plugin=...) / --plugin, never by a file (a file that names code is code)
+    plugin: Name | None = None
     base: Scenario
     draw: DrawSpec | None = None  # DrawSpec() unless [encounters] is given
     encounters: EncountersSpec | None = None
@@ -177,8 +180,9 @@ class CampaignSpec(Model):
         only when set (so the manifests of campaigns without it are as before it existed)."""
         data: dict[str, Any] = handler(self)
         data.pop("draw" if self.encounters is not None else "encounters", None)
-        if not self.bound:
-            data.pop("bound", None)
+        for key in ("bound", "plugin"):  # only when set: older manifests stay as they were
+            if not getattr(self, key):
+                data.pop(key, None)
         return data
 
     @model_validator(mode="before")
@@ -195,8 +199,8 @@ class CampaignSpec(Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> CampaignSpec:
-        if len(set(self.algorithms)) != len(self.algorithms):
-            raise ValueError(f"algorithms: listed twice in {self.algorithms}")
+        if len(set(self.flown)) != len(self.flown):
+            raise ValueError(f"algorithms: listed twice in {self.flown}")
         if self.base.obstacles:
             raise ValueError("base.obstacles: not allowed in a campaign; the obstacle is drawn")
         self.series_stride  # noqa: B018 - raises ValueError when the periods do not nest
@@ -226,6 +230,11 @@ class CampaignSpec(Model):
                                  DEFAULT_POINT_SPACING_M,
                                  field=f"{enc.table.label} row {row + 1}, column radius_m",
                                  remedy="use smaller radii")  # fmt: skip
+
+    @property
+    def flown(self) -> list[str]:
+        """The algorithms the rows hold, in order: ``algorithms``, then the plugin's name."""
+        return [*self.algorithms, *([self.plugin] if self.plugin else [])]
 
     @property
     def series_stride(self) -> int:
@@ -270,6 +279,9 @@ def load_campaign_spec(source: str | Path, sets: list[str] | None = None) -> Cam
         if "n_scenarios" not in set_keys:
             raw.pop("n_scenarios", None)
     raw = _read_table(apply_overrides(raw, CampaignSpec, sets or []), source, label)
+    if "plugin" in raw:
+        raise ScenarioError(f"{label}: plugin: a spec file names no code; give the plugin on "
+                            "the command line (--plugin package.module:Class)")  # fmt: skip
     try:
         return CampaignSpec.model_validate(raw)
     except ValidationError as err:

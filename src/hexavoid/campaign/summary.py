@@ -196,7 +196,7 @@ def summarise(
     The top level repeats the primary (first) algorithm's figures; ``algorithms`` holds each
     one's, ``pairs`` every pair's paired comparison.
     """
-    names = list(spec.algorithms)
+    names = spec.flown
     cols = {a: _columns(table.filter(pc.equal(table.column("algorithm"), a))) for a in names}
     per = {name: _algorithm(cols[name]) for name in names}
     if spec.bound:

@@ -63,12 +63,20 @@ __all__ = ["command"]
     is_flag=True,
     help="Add each encounter's avoidability bound to its rows (as bound = true in the spec).",
 )
+@click.option(
+    "--plugin",
+    "plugin_ref",
+    default=None,
+    metavar="MODULE:CLASS",
+    help="Fly this guidance plugin beside the spec's algorithms, named by its class "
+    "(importable: installed or on PYTHONPATH; docs/plugins.md).",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("--no-progress", is_flag=True, help="No progress bar or progress lines.")
 def command(
     spec: str, n: int | None, seed: int | None, workers: int | None, scheduler: str | None,
     out: Path | None, sets: tuple[str, ...], force: bool, repair: bool, batch_size: int | None,
-    bound: bool, no_plots: bool, no_progress: bool,
+    bound: bool, plugin_ref: str | None, no_plots: bool, no_progress: bool,
 ) -> None:  # fmt: skip
     """Run the campaign SPEC (a TOML file or a built-in name: sim3).
 
@@ -77,9 +85,11 @@ def command(
     """
     from hexavoid.campaign.runner import run_campaign  # here: the other commands start faster
     from hexavoid.campaign.spec import load_campaign_spec
+    from hexavoid.guidance.plugin import load_plugin
 
     cs = load_campaign_spec(spec, [*sets, *(["bound=true"] if bound else [])])
     out = out or default_out(cs.name)
+    plugin = None if plugin_ref is None else load_plugin(plugin_ref)
     with ExitStack() as stack:
         # matplotlib is imported in a process of its own while the campaign runs
         plot_campaign = (
@@ -90,7 +100,7 @@ def command(
         stack.enter_context(writer_lock(out, "campaign"))  # the figures too: after the fork
         summary = run_campaign(
             cs, n=n, seed=seed, workers=workers, scheduler=scheduler, out=out, force=force,
-            progress=not no_progress, batch_size=batch_size, repair=repair,
+            progress=not no_progress, batch_size=batch_size, repair=repair, plugin=plugin,
         )  # fmt: skip
         for aside in summary["set_aside"]:
             click.echo(f"hexavoid: note: set aside {aside['file']} in {out / SET_ASIDE} "

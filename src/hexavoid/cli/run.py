@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 
+from hexavoid.guidance.plugin import load_plugin
 from hexavoid.outdir import check_run_folder, default_out, writer_lock
 from hexavoid.plots.render import figure_process
 from hexavoid.sim.loop import simulate
@@ -34,10 +35,21 @@ __all__ = ["command"]
     metavar="KEY=VALUE",
     help="Override any scenario field, e.g. guidance.algorithm=baseline (repeatable).",
 )
+@click.option(
+    "--plugin",
+    "plugin_ref",
+    default=None,
+    metavar="MODULE:CLASS",
+    help="Fly this guidance plugin instead of the scenario's algorithm (importable: installed "
+    "or on PYTHONPATH; docs/plugins.md).",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
-def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bool) -> None:
+def command(
+    scenario: str, out: Path | None, sets: tuple[str, ...], plugin_ref: str | None, no_plots: bool
+) -> None:
     """Run SCENARIO (a TOML file or a built-in name: sim1, sim2)."""
     sc = load_scenario(scenario, list(sets))
+    plugin = None if plugin_ref is None else load_plugin(plugin_ref)
     out = out or default_out(sc.name)
     with ExitStack() as stack:
         # matplotlib is imported in a process of its own while the code loads and the run runs
@@ -49,7 +61,7 @@ def command(scenario: str, out: Path | None, sets: tuple[str, ...], no_plots: bo
         stack.enter_context(writer_lock(out, "run"))
         check_run_folder(out)
         warm_up()  # compiled code loaded (or compiled, said on stderr) before the run
-        result = simulate(sc)
+        result = simulate(sc, plugin=plugin)
         if result.message:
             click.echo(f"hexavoid: note: {result.message}", err=True)
         write_run(result, out)

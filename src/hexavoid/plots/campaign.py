@@ -51,7 +51,7 @@ def _separation_vs_time(store: CampaignStore, n: int, path: Path) -> None:
     spec = store.spec
     shown = min(n, MAX_LINES)
     table = store.read(["separation_m", "collided"], shown)
-    algos = list(spec.algorithms)
+    algos = spec.flown
     fig = new_figure(5.0 * len(algos), 4.0, left_in=0.75, wspace=0.08)
     axes = fig.subplots(1, len(algos), sharex=True, sharey=True, squeeze=False)[0]
     d_sm = spec.base.guidance.safety_margin_m
@@ -78,7 +78,7 @@ def _min_separation(store: CampaignStore, n: int, path: Path) -> None:
     table = store.read(["min_separation_m"], n)
     fig = new_figure(6.0, 4.0, top_in=0.2)
     ax = fig.subplots()
-    for k, algo in enumerate(spec.algorithms):
+    for k, algo in enumerate(spec.flown):
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sep = np.sort(sub.column("min_separation_m").drop_null().to_numpy())
         if sep.size:  # widths and dashes keep identical curves apart
@@ -111,9 +111,9 @@ def _bound(store: CampaignStore, n: int, path: Path) -> None:
     share_ax, sep_ax = fig.subplots(1, 2)
     ranges = [f"[{a:g}, {b:g})" for a, b in zip(SLACK_BINS_S[:-1], SLACK_BINS_S[1:], strict=True)]
     labels = ["none escapes", *ranges, "2 or more"]
-    width = 0.8 / len(spec.algorithms)
+    width = 0.8 / len(spec.flown)
     top = 0.0
-    for k, algo in enumerate(spec.algorithms):
+    for k, algo in enumerate(spec.flown):
         sub = table.filter(pc.equal(table.column("algorithm"), algo))
         sub = sub.filter(pc.and_(pc.invert(sub.column("excluded").fill_null(False)),
                                  pc.is_null(sub.column("error"))))  # fmt: skip
@@ -124,7 +124,7 @@ def _bound(store: CampaignStore, n: int, path: Path) -> None:
         counts = np.bincount(which, minlength=len(labels))
         shares = np.bincount(which, weights=free, minlength=len(labels)) / np.maximum(counts, 1)
         colour = RUN_COLORS[k % len(RUN_COLORS)]
-        share_ax.bar(np.arange(len(labels)) + (k - (len(spec.algorithms) - 1) / 2) * width,
+        share_ax.bar(np.arange(len(labels)) + (k - (len(spec.flown) - 1) / 2) * width,
                      shares, width, color=colour, label=algo)  # fmt: skip
         bound = sub.column("bound_min_separation_m").to_numpy(zero_copy_only=False)
         achieved = sub.column("min_separation_m").to_numpy(zero_copy_only=False)

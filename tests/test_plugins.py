@@ -1,0 +1,189 @@
+"""Guidance plugins (docs/plugins.md): the template flies none's runs bit for bit, a plugin's
+error is its row's, names are the registry's, entry points are found by importlib.metadata."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hexavoid.campaign.batch import scenario_rows
+from hexavoid.campaign.spec import load_campaign_spec
+from hexavoid.cli import main
+from hexavoid.guidance import registry
+from hexavoid.guidance.contract import Decision, Mode, PluginError, View
+from hexavoid.guidance.plugin import as_plugin, load_plugin
+from hexavoid.sim.loop import simulate
+from hexavoid.sim.scenario import ScenarioError, load_scenario
+from hexavoid.sim.stepper import Stepper
+from test_stepper import same_run
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "docs" / "examples"
+PLUGINS = Path(__file__).parent / "plugins"
+for folder in (EXAMPLES, PLUGINS):
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
+
+from boom import Boom  # noqa: E402
+from goal import FlyToGoal  # noqa: E402
+
+
+@pytest.mark.parametrize("name", ["sim1", "sim2"])
+def test_the_template_flies_none_bit_for_bit(name: str) -> None:
+    by_none = simulate(load_scenario(name, ["guidance.algorithm=none"]))
+    by_plugin = simulate(load_scenario(name), plugin=FlyToGoal)  # the file says proposed
+    same_run(by_none, by_plugin, "algorithm")
+    assert by_plugin.summary["algorithm"] == "FlyToGoal"
+
+
+def test_a_plugin_instance_is_copied_for_each_run() -> None:
+    template = FlyToGoal()
+    sc = load_scenario("sim2")
+    simulate(sc, plugin=template)
+    simulate(sc, plugin=template)
+    assert template.frames == 0  # each run flew a copy of it
+
+
+def test_a_velocity_command_is_the_aiming_point_the_controller_flies() -> None:
+    """eqs 8-9: v = K_p (r_cmd - r) horizontally; eq 7 as a velocity loop vertically."""
+    sc = load_scenario("sim2")
+    view = Stepper(sc).observe()
+    c = sc.controller
+    d = Decision.velocity(view, (1.0, -2.0, 0.5))
+    kp = c.omega_h_radps / (2 * c.zeta_h)
+    kz = c.omega_v_radps / (2 * c.zeta_v)
+    want = view.r_ned + np.array([1.0 / kp, -2.0 / kp, 0.5 / kz])
+    assert np.allclose(d.r_cmd_ned, want) and d.mode is Mode.AVOID
+
+
+class Climb:
+    """Climbs at 1 m/s from the first frame: the UAV's altitude must follow."""
+
+    def decide(self, view: View) -> Decision:
+        return Decision.velocity(view, (0.0, 0.0, -1.0), Mode.GOAL)
+
+
+def test_a_velocity_plugin_flies_its_velocity() -> None:
+    r = simulate(load_scenario("sim2", ["duration_s=6.0"]), plugin=Climb)
+    t, vz = r.trace["t_s"], r.trace["vd_ned_mps"]
+    assert np.all(np.abs(vz[t > 4.0] + 1.0) < 0.05)
+
+
+def test_a_plugin_that_raises_names_its_own_error() -> None:
+    with pytest.raises(PluginError, match=r"Boom.decide raised ValueError: boom \(frame 24, "):
+        simulate(load_scenario("sim1"), plugin=Boom)
+
+
+class NotADecision:
+    def decide(self, view: View) -> object:
+        return (0, view.goal_ned)
+
+
+def test_what_is_not_a_decision_is_refused() -> None:
+    with pytest.raises(PluginError, match="returned tuple, not a Decision"):
+        simulate(load_scenario("sim2"), plugin=NotADecision)
+
+
+def _rows(plugin: object, index: int) -> dict[str, dict]:
+    spec = load_campaign_spec("sim3", ['algorithms=["none", "proposed"]'])
+    spec = spec.model_copy(update={"plugin": as_plugin(plugin).name})
+    return {r["algorithm"]: r for r in scenario_rows(spec, 0, index, None, as_plugin(plugin))}
+
+
+def test_a_campaign_row_of_the_template_is_nones() -> None:
+    for index in range(4):
+        rows = _rows(FlyToGoal, index)
+        a, b = rows["none"], rows["FlyToGoal"]
+        assert a.get("error") is None and b.get("error") is None
+        for key in a:
+            if key not in ("algorithm", "wall_time_s", "separation_m"):
+                assert a[key] == b[key] or (a[key] != a[key] and b[key] != b[key]), key
+        assert np.array_equal(a["separation_m"], b["separation_m"])
+
+
+def test_a_raising_plugin_fails_its_row_only() -> None:
+    rows = _rows(Boom, 0)
+    assert rows["Boom"]["error"].startswith(
+        "PluginError: Boom.decide raised ValueError: boom (frame ")
+    assert rows["none"].get("error") is None and rows["proposed"].get("error") is None
+    assert rows["none"]["min_separation_m"] is not None
+
+
+def test_a_spec_file_names_no_plugin(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="plugin: a spec file names no code"):
+        load_campaign_spec("sim3", ["plugin=FlyToGoal"])
+
+
+def test_an_unknown_algorithm_is_refused_with_the_valid_names() -> None:
+    with pytest.raises(ScenarioError, match="unknown algorithm 'nosuch': one of proposed, "
+                                            "baseline, none, robust"):  # fmt: skip
+        load_scenario("sim2", ["guidance.algorithm=nosuch"])
+
+
+def test_the_command_line_refuses_unknown_names_and_plugins(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", "sim2", "--set", "guidance.algorithm=nosuch", "--out",
+                 str(tmp_path / "a")]) == 2  # fmt: skip
+    assert "unknown algorithm 'nosuch': one of proposed" in capsys.readouterr().err
+    assert main(["run", "sim2", "--plugin", "no_such_module:X", "--out", str(tmp_path)]) == 2
+    assert "cannot import no_such_module" in capsys.readouterr().err
+    assert main(["run", "sim2", "--plugin", "goal:NoSuch", "--out", str(tmp_path)]) == 2
+    assert "goal has no NoSuch" in capsys.readouterr().err
+    assert main(["run", "sim1", "--plugin", "boom:Boom", "--out", str(tmp_path / "b"),
+                 "--no-plots"]) == 2  # fmt: skip
+    assert "Boom.decide raised ValueError: boom" in capsys.readouterr().err
+
+
+def test_load_plugin_names_it_by_its_class() -> None:
+    assert load_plugin("goal:FlyToGoal").name == "FlyToGoal"
+    assert load_plugin("boom:Boom").name == "Boom"
+
+
+# --- entry points: a compiled decision from an installed distribution ----------------------
+
+_KERNEL = '''
+import numpy as np
+from numba import njit
+
+@njit
+def to_goal(t_s, r_ned, v_ned, xhat, P, ready, r_s_m, seen, centre_ned, radius_m, goal_ned,
+            memory):
+    memory[0] += 1.0
+    return 0, goal_ned.copy()
+'''
+
+
+@pytest.fixture
+def installed_kernel(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
+    """A distribution on sys.path with its METADATA and entry_points.txt, found as pip's."""
+    (tmp_path / "hexplug_demo").mkdir()
+    (tmp_path / "hexplug_demo" / "__init__.py").write_text(_KERNEL)
+    info = tmp_path / "hexplug_demo-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hexplug-demo\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[hexavoid.guidance]\ndemo_goal = hexplug_demo:to_goal\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(registry, "_TABLE", dict(registry._TABLE))
+    monkeypatch.setattr(registry, "_searched", False)
+    return "demo_goal"
+
+
+def test_an_entry_point_kernel_is_found_and_flies(installed_kernel: str) -> None:
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        registry.entry("demo_goal_not_there")
+    assert installed_kernel in registry.names()
+    sc = load_scenario("sim2", [f"guidance.algorithm={installed_kernel}"])
+    by_kernel = simulate(sc)
+    same_run(simulate(load_scenario("sim2", ["guidance.algorithm=none"])), by_kernel, "algorithm")
+    assert by_kernel.summary["algorithm"] == installed_kernel
+
+
+def test_without_the_distribution_the_name_is_unknown(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(registry, "_TABLE", dict(registry._TABLE))
+    monkeypatch.setattr(registry, "_searched", False)
+    with pytest.raises(ScenarioError, match="unknown algorithm 'demo_goal'"):
+        load_scenario("sim2", ["guidance.algorithm=demo_goal"])
