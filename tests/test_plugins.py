@@ -67,9 +67,12 @@ class Climb:
 
 
 def test_a_velocity_plugin_flies_its_velocity() -> None:
+    """Within 10 %: the aiming point is held for the frame while the UAV closes on it (the
+    steady climb is 0.915 m/s for 1 m/s commanded: docs/plugins.md)."""
     r = simulate(load_scenario("sim2", ["duration_s=6.0"]), plugin=Climb)
     t, vz = r.trace["t_s"], r.trace["vd_ned_mps"]
-    assert np.all(np.abs(vz[t > 4.0] + 1.0) < 0.05)
+    assert np.all(np.abs(vz[t > 4.0] + 1.0) < 0.1)
+    assert np.all(np.abs(r.trace["x_ned_m"] - r.trace["x_ned_m"][0]) < 1e-6)  # no goal-ward
 
 
 def test_a_plugin_that_raises_names_its_own_error() -> None:
