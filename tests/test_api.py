@@ -48,7 +48,7 @@ def test_with_changes_fields_as_set_does_and_refuses_what_it_refuses() -> None:
                           "duration_s": 10.0})  # fmt: skip
     sets = ["guidance.algorithm=baseline", "obstacles.0.radius_m=1.5", "duration_s=10.0"]
     assert changed == load_scenario("sim2", sets)
-    assert sc.guidance.algorithm.value == "proposed"  # the original is unchanged (frozen)
+    assert sc.guidance.algorithm == "proposed"  # the original is unchanged (frozen)
     for changes, needle in (
         ({"guidance.safety_margin_m": -1.0}, "guidance.safety_margin_m: Input should be greater"),
         ({"guidance.bogus": 1}, "guidance.bogus: no such field 'bogus'"),

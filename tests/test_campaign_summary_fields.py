@@ -117,7 +117,7 @@ def pair(a: str, b: str, by: dict[str, dict[int, Row]]) -> dict[str, Any]:
 
 
 def expected(rows: list[Row], spec: CampaignSpec, **call: Any) -> dict[str, Any]:
-    names = [a.value for a in spec.algorithms]
+    names = list(spec.algorithms)
     by = {a: {r["index"]: r for r in rows if r["algorithm"] == a} for a in names}
     per = {a: per_algorithm(list(by[a].values())) for a in names}
     first = per[names[0]]

@@ -45,7 +45,7 @@ def test_a_campaign_run_is_the_same_with_the_nominal_flight(sc, sim3_nominal) ->
 @pytest.mark.parametrize("name", ["sim1", "sim2"])
 @pytest.mark.parametrize("algorithm", names())
 def test_the_paper_runs_are_the_same_with_their_nominal_flight(name, algorithm) -> None:
-    sc = load_scenario(name, [f"guidance.algorithm={algorithm.value}"])
+    sc = load_scenario(name, [f"guidance.algorithm={algorithm}"])
     _same_run(simulate(sc), simulate(sc, nominal_flight(sc)))
 
 

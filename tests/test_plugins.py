@@ -110,7 +110,8 @@ def test_a_campaign_row_of_the_template_is_nones() -> None:
 def test_a_raising_plugin_fails_its_row_only() -> None:
     rows = _rows(Boom, 0)
     assert rows["Boom"]["error"].startswith(
-        "PluginError: Boom.decide raised ValueError: boom (frame ")
+        "PluginError: Boom.decide raised ValueError: boom (frame "
+    )
     assert rows["none"].get("error") is None and rows["proposed"].get("error") is None
     assert rows["none"]["min_separation_m"] is not None
 
@@ -148,7 +149,7 @@ def test_load_plugin_names_it_by_its_class() -> None:
 
 # --- entry points: a compiled decision from an installed distribution ----------------------
 
-_KERNEL = '''
+_KERNEL = """
 import numpy as np
 from numba import njit
 
@@ -157,7 +158,7 @@ def to_goal(t_s, r_ned, v_ned, xhat, P, ready, r_s_m, seen, centre_ned, radius_m
             memory):
     memory[0] += 1.0
     return 0, goal_ned.copy()
-'''
+"""
 
 
 @pytest.fixture
@@ -168,7 +169,9 @@ def installed_kernel(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
     info = tmp_path / "hexplug_demo-0.1.dist-info"
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hexplug-demo\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[hexavoid.guidance]\ndemo_goal = hexplug_demo:to_goal\n")
+    (info / "entry_points.txt").write_text(
+        "[hexavoid.guidance]\ndemo_goal = hexplug_demo:to_goal\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(registry, "_TABLE", dict(registry._TABLE))
     monkeypatch.setattr(registry, "_searched", False)

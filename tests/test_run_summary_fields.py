@@ -59,7 +59,7 @@ def from_trace(sc: Scenario, tr: Any, exit_status: str) -> dict[str, Any]:
     goal = np.flatnonzero(at_rest & (t >= after - 1e-9))
     finite = speed[np.isfinite(speed)]
     return {
-        "scenario": sc.name, "algorithm": g.algorithm.value, "profile": g.profile,
+        "scenario": sc.name, "algorithm": g.algorithm, "profile": g.profile,
         "exit_status": exit_status,
         "min_separation_m": r6(min_sep), "min_separation_time_s": r6(t[k_min]),
         "collided": min_sep <= 0.0, "margin_violated": min_sep < g.safety_margin_m,
