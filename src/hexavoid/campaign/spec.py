@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 from pydantic import (
     Field,
     SerializerFunctionWrapHandler,
-    Strict,
     ValidationError,
     model_serializer,
     model_validator,
@@ -26,7 +25,8 @@ from pydantic import (
 
 from hexavoid.campaign.encounters import MAX_ENCOUNTERS, EncounterTable, read_encounter_table
 from hexavoid.errors import elide
-from hexavoid.guidance.options import Algorithm
+from hexavoid.guidance.options import AlgorithmName
+from hexavoid.guidance.registry import PROPOSED
 from hexavoid.sim.budget import check_drawn_obstacle
 from hexavoid.sim.scenario import (
     DEFAULT_POINT_SPACING_M,
@@ -149,11 +149,12 @@ class CampaignSpec(Model):
     # default of --n; with [encounters], the table's size
     n_scenarios: int = Field(default=500, ge=1, le=MAX_SCENARIOS)
     seed: int = Field(default=0, ge=0, le=MAX_SEED)  # default of --seed
-    algorithms: list[Annotated[Algorithm, Strict(False)]] = Field(
-        default=[Algorithm.PROPOSED], min_length=1
-    )
+    algorithms: list[AlgorithmName] = Field(default=[PROPOSED], min_length=1)
     series_period_s: PositiveFloat = 0.1  # period of the stored separation-vs-time series
     bound: bool = False  # each encounter's avoidability bound in its rows (campaign.bound)
+    # the name of the Python plugin flown beside ``algorithms`` (docs/plugins.md): set by
+    # run_campaign(plugin=...) / --plugin, never by a file (a file that names code is code)
+    plugin: Name | None = None
     base: Scenario
     draw: DrawSpec | None = None  # DrawSpec() unless [encounters] is given
     encounters: EncountersSpec | None = None
@@ -179,8 +180,9 @@ class CampaignSpec(Model):
         only when set (so the manifests of campaigns without it are as before it existed)."""
         data: dict[str, Any] = handler(self)
         data.pop("draw" if self.encounters is not None else "encounters", None)
-        if not self.bound:
-            data.pop("bound", None)
+        for key in ("bound", "plugin"):  # only when set: older manifests stay as they were
+            if not getattr(self, key):
+                data.pop(key, None)
         return data
 
     @model_validator(mode="before")
@@ -197,8 +199,8 @@ class CampaignSpec(Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> CampaignSpec:
-        if len(set(self.algorithms)) != len(self.algorithms):
-            raise ValueError(f"algorithms: listed twice in {[a.value for a in self.algorithms]}")
+        if len(set(self.flown)) != len(self.flown):
+            raise ValueError(f"algorithms: listed twice in {self.flown}")
         if self.base.obstacles:
             raise ValueError("base.obstacles: not allowed in a campaign; the obstacle is drawn")
         self.series_stride  # noqa: B018 - raises ValueError when the periods do not nest
@@ -228,6 +230,11 @@ class CampaignSpec(Model):
                                  DEFAULT_POINT_SPACING_M,
                                  field=f"{enc.table.label} row {row + 1}, column radius_m",
                                  remedy="use smaller radii")  # fmt: skip
+
+    @property
+    def flown(self) -> list[str]:
+        """The algorithms the rows hold, in order: ``algorithms``, then the plugin's name."""
+        return [*self.algorithms, *([self.plugin] if self.plugin else [])]
 
     @property
     def series_stride(self) -> int:
@@ -272,6 +279,9 @@ def load_campaign_spec(source: str | Path, sets: list[str] | None = None) -> Cam
         if "n_scenarios" not in set_keys:
             raw.pop("n_scenarios", None)
     raw = _read_table(apply_overrides(raw, CampaignSpec, sets or []), source, label)
+    if "plugin" in raw:
+        raise ScenarioError(f"{label}: plugin: a spec file names no code; give the plugin on "
+                            "the command line (--plugin package.module:Class)")  # fmt: skip
     try:
         return CampaignSpec.model_validate(raw)
     except ValidationError as err:
