@@ -92,3 +92,30 @@ def test_the_paper_profile_is_written_once_and_is_every_open_points_default() ->
     paper = PROFILES["paper"]
     assert {k: GuidanceParams.model_fields[k].default for k in paper} == paper
     assert GuidanceParams(profile="paper") == GuidanceParams.model_validate({})
+
+
+def test_a_result_plots_each_kind_as_a_figure_it_does_not_save(tmp_path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    result = hexavoid.simulate(hexavoid.load_scenario("sim2"))
+    for kind, n_axes in (("trajectory", 2), ("states", 5), ("estimates", 9)):
+        fig = result.plot(kind)
+        assert isinstance(fig, Figure) and len(fig.axes) >= n_axes, kind
+    assert list(tmp_path.iterdir()) == []  # nothing written
+    with pytest.raises(ValueError, match="kind 'map': one of 'trajectory', 'states'"):
+        result.plot("map")
+    bare = hexavoid.simulate(hexavoid.load_scenario("sim2").with_(obstacles=[]))
+    with pytest.raises(ValueError, match="no obstacle"):
+        bare.plot("estimates")
+
+
+def test_a_campaign_returns_its_summary_with_its_store_and_rows(tmp_path: Path) -> None:
+    spec = hexavoid.load_campaign_spec("sim3", ["base.duration_s=12"])
+    result = hexavoid.run_campaign(spec, n=3, workers=1, out=tmp_path, progress=False)
+    assert dict(result) == json.loads((tmp_path / "summary.json").read_text())
+    assert result.store.out == tmp_path
+    rows = result.runs(["min_separation_m"])
+    assert rows.num_rows == 3 * len(spec.algorithms)
+    assert rows.column_names == ["index", "algorithm", "min_separation_m"]
+    assert sorted(set(rows.column("algorithm").to_pylist())) == sorted(spec.algorithms)
+    assert "bound_slack_s" in result.runs().column_names

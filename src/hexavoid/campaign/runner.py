@@ -10,24 +10,45 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hexavoid.campaign.dispatch import dask_backend, execute, local_backend, ship_by_value
 from hexavoid.campaign.progress import Progress
 from hexavoid.campaign.spec import MAX_SCENARIOS, MAX_SEED, CampaignSpec, load_campaign_spec
-from hexavoid.campaign.store import CampaignStore
+from hexavoid.campaign.store import SCHEMA, CampaignStore
 from hexavoid.errors import UserError, elide
 from hexavoid.forking import usable_cores
 from hexavoid.guidance.plugin import as_plugin
 from hexavoid.guidance.registry import names
 from hexavoid.outdir import writer_lock
 
-__all__ = ["run_campaign", "max_workers", "MAX_WORKERS_PER_CORE", "MAX_BATCH_SIZE"]
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+__all__ = ["run_campaign", "CampaignResult", "max_workers", "MAX_WORKERS_PER_CORE",
+           "MAX_BATCH_SIZE"]  # fmt: skip
 
 MAX_WORKERS_PER_CORE = 4  # --workers above this many per usable core is refused
 MAX_BATCH_SIZE = 10**6  # --batch-size (--n and --seed: the spec's ranges)
+
+
+class CampaignResult(dict[str, Any]):
+    """What :func:`run_campaign` returns: the summary it wrote (``summary.json``, this dict's
+    items), its :class:`~hexavoid.campaign.store.CampaignStore` (``.store``) and the rows
+    (:meth:`runs`)."""
+
+    def __init__(self, summary: dict[str, Any], store: CampaignStore) -> None:
+        super().__init__(summary)
+        self.store = store
+
+    def runs(self, columns: list[str] | None = None) -> pa.Table:
+        """The campaign's rows (``runs.parquet``, checked against its ledger): one per
+        scenario and algorithm, the columns of docs/campaigns.md (all when ``columns`` is
+        None) in their units; ``.to_pandas()`` makes it a frame."""
+        n = int(self["n_scenarios"])
+        return self.store.read(SCHEMA.names if columns is None else columns, n)
 
 
 def max_workers() -> int:
@@ -40,8 +61,9 @@ def run_campaign(
     workers: int | None = None, scheduler: str | None = None, out: Path, force: bool = False,
     progress: bool = True, batch_size: int | None = None, restart_other_code: bool = False,
     repair: bool = False, plugin: Any = None,
-) -> dict[str, Any]:  # fmt: skip
-    """Run (or resume) a campaign into the folder ``out``; returns the summary it wrote.
+) -> CampaignResult:  # fmt: skip
+    """Run (or resume) a campaign into the folder ``out``; returns the summary it wrote, with
+    the store (:class:`CampaignResult`).
 
     ``spec``: a :class:`CampaignSpec`, a TOML file or a built-in name (``sim3``). ``n`` and
     ``seed`` default to the spec's. ``workers``: local processes (default all cores);
@@ -101,4 +123,4 @@ def run_campaign(
         summary["workers"] = slots  # parallel slots that flew this call's scenarios
         summary["set_aside"] = [{"file": p.name, "reason": p.reason} for p in store.set_aside]
         store.write_json("summary.json", summary)
-    return summary
+    return CampaignResult(summary, store)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -156,7 +157,7 @@ def _paper(out: Path, n: int, workers: int | None, plots: bool) -> None:
         (scen, change, _run(scen, sets, out / "variants" / f"{scen}-{i}", False))
         for i, (scen, change, sets) in enumerate(ABLATIONS)
     ]
-    campaigns = []
+    campaigns: list[tuple[str, dict[str, Any]]] = []
     if n > 0:
         for label, folder, sets in CAMPAIGNS:
             click.echo(f"Simulation III, {label}: {n} cases", err=True)

@@ -7,11 +7,13 @@ run has an obstacle, ``estimates.png`` (the nine filter estimates against truth,
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
 from hexavoid.plots.render import render
 from hexavoid.plots.style import (
@@ -40,7 +42,7 @@ from hexavoid.plots.style import (
 )
 from hexavoid.sim.result import SimResult
 
-__all__ = ["plot_run"]
+__all__ = ["plot_run", "run_figure"]
 
 # (panel name, column infix, column unit suffix, unit label, symbol, smallest y half-window)
 _KINEMATICS = (
@@ -50,20 +52,34 @@ _KINEMATICS = (
 )
 
 
+def run_figure(result: SimResult, kind: str = "trajectory") -> Figure:
+    """One of the run's figures, not saved: ``"trajectory"`` (3-D view and map, Fig. 6/9),
+    ``"states"`` (attitude, rates, separation, speed, body velocity, Fig. 7/10) or
+    ``"estimates"`` (the filter's nine estimates against the truth, Fig. 8/11; only for a run
+    with an obstacle). Raises ``ValueError`` for any other kind."""
+    if kind not in _KINDS:
+        raise ValueError(f"kind {kind!r}: one of {', '.join(map(repr, _KINDS))}")
+    if kind == "estimates" and not has_obstacle(result.trace):
+        raise ValueError("kind 'estimates': the run has no obstacle")
+    return _KINDS[kind][0](result)
+
+
 def plot_run(result: SimResult, out_dir: Path) -> list[Path]:
     """Write the run's figures under ``out_dir`` (created) and return their paths."""
-    jobs = [(_trajectory, "trajectory_3d.png", 1.0), (_states, "uav_states.png", 1.5)]
-    if has_obstacle(result.trace):  # the costs: drawing times relative to the first's, on sim2
-        jobs.append((_estimates, "estimates.png", 2.5))
-    return render([(partial(draw, result), Path(out_dir) / name) for draw, name, _ in jobs],
-                  costs=[cost for *_, cost in jobs])  # fmt: skip
+    kinds = [k for k in _KINDS if k != "estimates" or has_obstacle(result.trace)]
+    return render([(partial(_save, _KINDS[k][0], result), Path(out_dir) / _KINDS[k][1])
+                   for k in kinds], costs=[_KINDS[k][2] for k in kinds])  # fmt: skip
+
+
+def _save(draw: Callable[[SimResult], Figure], result: SimResult, path: Path) -> Path:
+    return save_figure(draw(result), path)
 
 
 def _title(result: SimResult, what: str) -> str:
     return f"{result.scenario_name} ({result.algorithm}): {what} - {result.exit_status.value}"
 
 
-def _trajectory(result: SimResult, path: Path) -> Path:
+def _trajectory(result: SimResult) -> Figure:
     tr, s = result.trace, result.summary
     t_s = tr["t_s"]
     uav = map_of(tr)
@@ -122,7 +138,7 @@ def _trajectory(result: SimResult, path: Path) -> Path:
         )
     apply_view(axes, box)
     fig.suptitle(_title(result, "trajectories"))
-    return save_figure(fig, path)
+    return fig
 
 
 def _lines(ax: Axes, t_s: np.ndarray, series: dict[str, np.ndarray], unit: str) -> None:
@@ -133,7 +149,7 @@ def _lines(ax: Axes, t_s: np.ndarray, series: dict[str, np.ndarray], unit: str) 
     legend_outside(ax)
 
 
-def _states(result: SimResult, path: Path) -> Path:
+def _states(result: SimResult) -> Figure:
     tr, s = result.trace, result.summary
     t_s = tr["t_s"]
     deg = np.degrees
@@ -190,10 +206,10 @@ def _states(result: SimResult, path: Path) -> Path:
     legend_outside(ax_sep)
     ax_vel.set_xlabel("time [s]")
     fig.suptitle(_title(result, "UAV states"))
-    return save_figure(fig, path)
+    return fig
 
 
-def _estimates(result: SimResult, path: Path) -> Path:
+def _estimates(result: SimResult) -> Figure:
     tr, s = result.trace, result.summary
     t_s = tr["t_s"]
     fig = new_figure(15.0, 10.0, bottom_in=0.95, top_in=0.65, wspace=0.25, hspace=0.22)
@@ -228,7 +244,7 @@ def _estimates(result: SimResult, path: Path) -> Path:
         ax.set_xlabel("time [s]")
     fig.legend(*grid[0, 0].get_legend_handles_labels(), loc="lower center", ncol=5)
     fig.suptitle(_title(result, "obstacle state estimates (NED)"))
-    return save_figure(fig, path)
+    return fig
 
 
 def _limit_to_reference(ax: Axes, reference: np.ndarray, est: np.ndarray, half_min: float) -> None:
@@ -248,3 +264,11 @@ def _limit_to_reference(ax: Axes, reference: np.ndarray, est: np.ndarray, half_m
             color=UAV_COLOR,
             bbox={"facecolor": "white", "edgecolor": UAV_COLOR, "alpha": 0.9},
         )
+
+
+# kind -> (drawing, file name, drawing time relative to the first's, measured on sim2)
+_KINDS: dict[str, tuple[Callable[[SimResult], Figure], str, float]] = {
+    "trajectory": (_trajectory, "trajectory_3d.png", 1.0),
+    "states": (_states, "uav_states.png", 1.5),
+    "estimates": (_estimates, "estimates.png", 2.5),
+}

@@ -13,6 +13,7 @@ from hexavoid.jit import njit
 
 if TYPE_CHECKING:  # the trace module imports this one; pyarrow only when it is asked for
     import pyarrow as pa
+    from matplotlib.figure import Figure
 
     from hexavoid.sim.trace import Trace
 
@@ -117,6 +118,14 @@ class SimResult:
         import pyarrow as pa
 
         return pa.table(dict(self.trace))
+
+    def plot(self, kind: str = "trajectory") -> Figure:
+        """A matplotlib figure of the run, not saved (``fig.savefig(path)`` writes it):
+        ``"trajectory"``, ``"states"`` or ``"estimates"`` (:func:`hexavoid.plots.run.run_figure`;
+        ``hexavoid run`` writes all three). Imports matplotlib when first called."""
+        from hexavoid.plots.run import run_figure  # the figures build on the result, not in it
+
+        return run_figure(self, kind)
 
     def _summarise(self) -> dict[str, Any]:
         tr = self.trace
