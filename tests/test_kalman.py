@@ -269,3 +269,21 @@ def test_virtual_update_keeps_the_prediction_and_shrinks_the_covariance() -> Non
     kf_predict(x_pred, P_pred, tr.F, tr.Q)
     np.testing.assert_allclose(tr.x, x_pred, rtol=0, atol=1e-12)
     assert np.trace(tr.P) < np.trace(P_pred)
+
+
+def test_coasting_by_prediction_keeps_the_prediction_and_its_covariance() -> None:
+    """``unseen = "predict"``: a frame without points is the prediction alone, x = F x and
+    P = F P F' + Q, so the covariance grows where eq 22's update would shrink it; the next
+    measurement then weighs as much as a fresh one."""
+    ep = EstimatorParams(init="first_measurement", p0_diag=(1.0,) * 9, unseen="predict")
+    tr = Track(ep, DT, exact_transition=True)
+    tr.step(np.array([5.0, 0.0, -3.0]), 1.0)
+    tr.step(np.array([4.7, 0.1, -3.0]), 1.0)
+    x_pred, P_pred = tr.x.copy(), tr.P.copy()
+    kf_predict(x_pred, P_pred, tr.F, tr.Q)
+    trace_before = np.trace(tr.P)
+    tr.step(None, 0.0)
+    np.testing.assert_array_equal(tr.x, x_pred)
+    np.testing.assert_array_equal(tr.P, P_pred)
+    assert np.trace(tr.P) > trace_before
+    assert tr.meta[1] == 2.0  # the frame counts

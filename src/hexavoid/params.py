@@ -78,6 +78,8 @@ class EstimatorParams(Model):
     update_on_first_detection: bool = False
     # OPEN-POINTS 18: "zero" is Table 1's x0; "first_measurement" starts at the first centre.
     init: Literal["zero", "first_measurement"] = "zero"
+    # a frame without points: eq 22's virtual measurement (the paper), or the prediction alone
+    unseen: Literal["virtual_measurement", "predict"] = "virtual_measurement"
 
     @field_validator("p0_diag", "q_diag")
     @classmethod

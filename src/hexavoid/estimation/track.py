@@ -36,9 +36,11 @@ def new_meta() -> np.ndarray:
 def track_step(
     x: np.ndarray, P: np.ndarray, meta: np.ndarray, centre_ned: np.ndarray, seen: bool,
     radius_m: float, F: np.ndarray, Q: np.ndarray, R: np.ndarray,
-    period_s: float, init_at_first: bool, update_at_first: bool,
+    period_s: float, init_at_first: bool, update_at_first: bool, coast_by_prediction: bool,
 ) -> None:  # fmt: skip
-    """Advance the track one frame in place; ``centre_ned`` counts only when ``seen``."""
+    """Advance the track one frame in place; ``centre_ned`` counts only when ``seen``. An
+    unseen frame updates with eq 22's virtual measurement, or only predicts when
+    ``coast_by_prediction`` (``estimator.unseen = "predict"``)."""
     if meta[M_STARTED] == 0.0:
         if not seen:
             return
@@ -53,6 +55,9 @@ def track_step(
     if seen:
         meta[M_RADIUS] = max(meta[M_RADIUS], radius_m)
         y = centre_ned
+    elif coast_by_prediction:
+        kf_predict(x, P, F, Q)
+        return
     else:
         y = virtual_measurement(x, period_s)
     kf_predict(x, P, F, Q)
@@ -97,4 +102,5 @@ class Track:
         c = np.asarray(centre_ned, dtype=float) if seen else np.zeros(3)
         track_step(self.x, self.P, self.meta, c, seen, radius_m, self.F, self.Q, self.R,
                    self.period_s, self.params.init == "first_measurement",
-                   self.params.update_on_first_detection)  # fmt: skip
+                   self.params.update_on_first_detection,
+                   self.params.unseen == "predict")  # fmt: skip

@@ -89,11 +89,13 @@ def pack_robust(rp: RobustParams, cp: ControllerParams, vp: VehicleParams, lp: L
 
 
 def robust_estimator(rp: RobustParams) -> EstimatorParams:
-    """The filter of ``robust``: eqs 19-22 started at the first measured centre with a wide
-    velocity and acceleration prior, so that the second measurement fixes the velocity."""
+    """The filter of ``robust``: eqs 19-21 started at the first measured centre with a wide
+    velocity and acceleration prior, so that the second measurement fixes the velocity; a
+    frame without points only predicts (eq 22's virtual measurement would hold the obstacle
+    where it was predicted, and the next measurement's jump would read as speed)."""
     p0 = (rp.meas_sigma_m**2, rp.p0_speed_mps**2, rp.p0_accel_mps2**2)
     q = (1e-8, 1e-4, rp.q_accel_m2ps4)
     r = rp.meas_sigma_m**2
     return EstimatorParams(x0=(0.0,) * 9, p0_diag=p0 * 3, q_diag=q * 3, r_diag_m2=(r, r, r),
                            delay_steps=rp.ready_after_frames, update_on_first_detection=False,
-                           init="first_measurement")  # fmt: skip
+                           init="first_measurement", unseen="predict")  # fmt: skip

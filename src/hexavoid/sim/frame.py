@@ -108,8 +108,9 @@ def observe(
 def track_frame(seen: bool, centre: np.ndarray, radius: float, track: tuple) -> None:
     """Advance the track (the ``track`` tuple of :func:`~hexavoid.sim.inputs.track_state`)
     one frame with this frame's measurement."""
-    xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = track
-    track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first, update_first)
+    xh, P, meta, F, Q, R, period_s, init_first, update_first, _, predict = track
+    track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first, update_first,
+               predict)  # fmt: skip
 
 
 @njit

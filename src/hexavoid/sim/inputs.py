@@ -93,7 +93,7 @@ def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) ->
     tr = Track(ep, period_s, exact_transition)
     init_at_first = ep.init == "first_measurement"
     return (tr.x, tr.P, tr.meta, tr.F, tr.Q, tr.R, period_s, init_at_first,
-            ep.update_on_first_detection, ep.delay_steps)  # fmt: skip
+            ep.update_on_first_detection, ep.delay_steps, ep.unseen == "predict")  # fmt: skip
 
 
 def guidance_state(

@@ -101,8 +101,9 @@ def compile_part(part: str) -> None:
     elif part == "frame":
         frame_step(True, centre, 1.0, x, velocity_ned(x), 0.0, a.track, a.guidance)
     elif part == "decision":
-        xh, P, meta, F, Q, R, period_s, init_first, update_first, _ = a.track
-        track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first)
+        xh, P, meta, F, Q, R, period_s, init_first, update_first, _, predict = a.track
+        track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first,
+                   predict)  # fmt: skip
         algorithm, opts, goal, d_sm, hold_s, memory = a.guidance
         guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), xh, True, 1.0, True, centre,
                       1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
