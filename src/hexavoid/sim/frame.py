@@ -3,7 +3,7 @@
 (:class:`hexavoid.sim.stepper.Stepper`), which call them in the same order:
 
 ``observe`` (sense and perceive, or copy a sighting) -> ``track_frame`` (the filter) ->
-a decision (``decide_builtin`` or a plugin's) -> ``record_frame`` -> ``ends_at_goal`` (the
+a decision (``decide_builtin``, an entry point's ``decide_kernel`` or a plugin's) -> ``record_frame`` -> ``ends_at_goal`` (the
 stop rule) -> ``advance`` (the frame's 100 Hz steps, flown or copied from a nominal flight).
 """
 
@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready, track_step
-from hexavoid.guidance.command import AVOID, guidance_step
+from hexavoid.guidance.command import AVOID, GOAL, guidance_step, yaw_command
 from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
@@ -30,7 +30,8 @@ from hexavoid.sim.trace import (
     FRAME_R_S,
 )
 
-__all__ = ["sense", "perceive", "observe", "track_frame", "decide_builtin", "frame_step",
+__all__ = ["sense", "perceive", "observe", "track_frame", "decide_builtin", "decide_kernel",
+           "frame_step",
            "record_frame", "ends_at_goal", "advance"]  # fmt: skip
 
 
@@ -125,6 +126,33 @@ def decide_builtin(
         algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
         seen, centre, radius, d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip
+
+
+@njit
+def decide_kernel(
+    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
+    track: tuple, guidance: tuple, kernel: tuple,
+) -> tuple[int, np.ndarray, float, bool]:  # fmt: skip
+    """An entry point's decision on the tracked frame (``kernel`` = (decide, memory):
+    :mod:`hexavoid.guidance.kernel`): ``(mode, r_cmd_ned, psi_cmd, valid)``, the yaw by
+    hexavoid's rule (facing the track's estimate while avoiding). ``decide`` gets copies of
+    the state, track and measurement; ``valid`` is False when it returned a mode other than
+    GOAL (0) or AVOID (1), or an aiming point other than 3 finite floats."""
+    decide, kernel_memory = kernel
+    xh, P, meta, delay = track[0], track[1], track[2], track[9]
+    goal, d_sm, memory = guidance[2], guidance[3], guidance[5]
+    mode, aim = decide(t_s, x[0:3].copy(), v_ned.copy(), xh.copy(), P.copy(),
+                       track_ready(meta, delay), meta[M_RADIUS] + d_sm, seen, centre.copy(),
+                       radius, goal.copy(), kernel_memory)  # fmt: skip
+    r_cmd = np.zeros(3)
+    if (mode != GOAL and mode != AVOID) or aim.shape[0] != 3:
+        return mode, r_cmd, 0.0, False
+    for i in range(3):
+        if not math.isfinite(aim[i]):
+            return mode, r_cmd, 0.0, False
+        r_cmd[i] = aim[i]
+    facing = mode == AVOID and meta[M_STARTED] > 0.0
+    return mode, r_cmd, yaw_command(mode, facing, xh[0], xh[3], x[0:3], goal, memory), True
 
 
 @njit

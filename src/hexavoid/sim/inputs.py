@@ -13,6 +13,7 @@ import numpy as np
 
 from hexavoid.estimation.track import Track
 from hexavoid.guidance.command import algorithm_code, new_memory
+from hexavoid.guidance.kernel import KERNEL_MEMORY, checked_kernel, no_kernel
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
 from hexavoid.guidance.registry import entry
 from hexavoid.guidance.robust_params import pack_robust, robust_estimator
@@ -33,6 +34,7 @@ __all__ = [
     "frame_work",
     "track_state",
     "guidance_state",
+    "kernel_state",
     "LoopInputs",
     "Nominal",
     "nominal_of",
@@ -108,6 +110,15 @@ def guidance_state(
             gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
 
 
+def kernel_state(gp: GuidanceParams) -> tuple:
+    """The ``kernel`` argument of the loop: ``(decide, memory)``, the entry point's compiled
+    decision (checked: :func:`~hexavoid.guidance.kernel.checked_kernel`) or, for a built-in,
+    :func:`~hexavoid.guidance.kernel.no_kernel`; ``memory`` zeros (``KERNEL_MEMORY``)."""
+    kernel = entry(gp.algorithm).kernel
+    decide = no_kernel if kernel is None else checked_kernel(kernel, gp.algorithm)
+    return decide, np.zeros(KERNEL_MEMORY)
+
+
 def enclose_code(gp: GuidanceParams) -> int:
     """The perception code of ``perceive``: ``robust`` fits a sphere (its ``measurement``),
     the others bound the points as ``[guidance] bounding`` says."""
@@ -132,6 +143,7 @@ class LoopInputs(NamedTuple):
     enclose: int
     track: tuple
     guidance: tuple
+    kernel: tuple  # (decide, memory): guidance.kernel
     stop: tuple
     nominal: tuple
     sighted: tuple
@@ -231,6 +243,7 @@ def loop_inputs(
         guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8],
                        pack_robust(gp.robust, sc.controller, sc.vehicle, sc.lidar,
                                    gp.speed_limit_mps) if robust else None),
+        kernel_state(gp),
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
         _NO_SIGHTING if sighting is None else sighting.flight,

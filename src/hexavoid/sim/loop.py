@@ -21,10 +21,22 @@ import time
 from typing import Any
 
 import numpy as np
+from numba import types
+from numba.core.typing.typeof import Purpose, typeof
 
-from hexavoid.guidance.registry import NONE, entry
-from hexavoid.jit import njit
-from hexavoid.sim.frame import advance, ends_at_goal, frame_step, observe, record_frame
+from hexavoid.guidance.contract import PluginError
+from hexavoid.guidance.kernel import KERNEL_TYPE, quiet_first_class
+from hexavoid.guidance.registry import A_KERNEL, NONE, entry
+from hexavoid.jit import jit_enabled, njit
+from hexavoid.sim.frame import (
+    advance,
+    decide_kernel,
+    ends_at_goal,
+    frame_step,
+    observe,
+    record_frame,
+    track_frame,
+)
 from hexavoid.sim.inputs import (
     LoopInputs,
     Nominal,
@@ -37,21 +49,21 @@ from hexavoid.sim.inputs import (
 )
 from hexavoid.sim.result import ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
-from hexavoid.sim.trace import Trace
+from hexavoid.sim.trace import FRAME_MODE, Trace
 from hexavoid.vehicle.dynamics import velocity_ned
 
-__all__ = ["simulate", "simulate_sighted", "result_of", "run_frames", "nominal_flight",
-           "start_notes", "finish_run", "RUN_TIME_LIMIT", "RUN_GOAL_REACHED",
-           "RUN_DIVERGED"]  # fmt: skip
+__all__ = ["simulate", "simulate_sighted", "result_of", "run_frames", "fly_frames",
+           "nominal_flight", "start_notes", "finish_run", "RUN_TIME_LIMIT", "RUN_GOAL_REACHED",
+           "RUN_DIVERGED", "RUN_KERNEL_REFUSED"]  # fmt: skip
 
-RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED = 0, 1, 2
+RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED, RUN_KERNEL_REFUSED = 0, 1, 2, 3
 
 
 @njit
 def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
-    track: tuple, guidance: tuple, stop: tuple, nominal: tuple, sighted: tuple,
+    track: tuple, guidance: tuple, kernel: tuple, stop: tuple, nominal: tuple, sighted: tuple,
     states: np.ndarray, wrenches: np.ndarray, velocities_ned: np.ndarray, frames: np.ndarray,
     work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
@@ -59,7 +71,9 @@ def run_frames(
 
     ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, Q, R, period_s,
     init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
-    safety_margin_m, hold_s, memory); ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
+    safety_margin_m, hold_s, memory); ``kernel`` = (decide, memory) of an entry point
+    (:mod:`hexavoid.guidance.kernel`; called when ``algorithm`` is ``A_KERNEL``; an invalid
+    decision ends the run with ``RUN_KERNEL_REFUSED`` at its frame's first step); ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
     ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
     (n_frames 0: none);
     ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`.
@@ -71,7 +85,15 @@ def run_frames(
         v_ned = velocity_ned(x)
         n_seen, seen, centre, radius = observe(x, f, k0, sighted, surfaces, centres, radii, lid,
                                                enclose, work)  # fmt: skip
-        mode, r_cmd, psi_cmd = frame_step(seen, centre, radius, x, v_ned, t_s, track, guidance)
+        if guidance[0] == A_KERNEL:
+            track_frame(seen, centre, radius, track)
+            mode, r_cmd, psi_cmd, valid = decide_kernel(seen, centre, radius, x, v_ned, t_s,
+                                                        track, guidance, kernel)  # fmt: skip
+            if not valid:
+                return RUN_KERNEL_REFUSED, k0
+        else:
+            mode, r_cmd, psi_cmd = frame_step(seen, centre, radius, x, v_ned, t_s, track,
+                                              guidance)  # fmt: skip
         record_frame(frames[f], mode, r_cmd, psi_cmd, n_seen, seen, centre, radius, track, d_sm)
         if ends_at_goal(stop, mode, f, k0, x, v_ned, goal, centres, velocities, states, wrenches,
                         velocities_ned):  # fmt: skip
@@ -83,6 +105,45 @@ def run_frames(
     return RUN_TIME_LIMIT, frames.shape[0] * spf
 
 
+try:  # numba's own key of an argument's type (its dispatcher's), ~0.4 us a tuple
+    from numba._dispatcher import compute_fingerprint as _fingerprint
+except ImportError:  # pragma: no cover - then every call types its arguments (~0.75 ms)
+    _fingerprint = None
+
+_KERNEL_AT = LoopInputs._fields.index("kernel")
+with quiet_first_class():  # a tuple type unifies its items' types, which warns of them
+    _KERNEL_SLOT = types.Tuple((KERNEL_TYPE, types.float64[::1]))
+_ENTRIES: dict[tuple, Any] = {}  # the arguments' fingerprints -> run_frames' compiled entry
+
+
+def fly_frames(inputs: LoopInputs) -> tuple[int, int]:
+    """``run_frames(*inputs)`` with its ``kernel`` argument typed as the kernel slot
+    (:data:`~hexavoid.guidance.kernel.KERNEL_TYPE`): the dispatcher would type a kernel by its
+    identity, which numba's on-disk cache cannot key. The entry is compiled (or loaded from the
+    cache) once a process for each set of argument types, found again by their fingerprints."""
+    if not jit_enabled():
+        return run_frames(*inputs)  # type: ignore[no-any-return]
+    key = None
+    if _fingerprint is not None:
+        key = tuple(_fingerprint(v) for i, v in enumerate(inputs) if i != _KERNEL_AT)
+    found = _ENTRIES.get(key) if key is not None else None
+    if found is None:
+        sig = tuple(_KERNEL_SLOT if i == _KERNEL_AT else typeof(v, Purpose.argument)
+                    for i, v in enumerate(inputs))  # fmt: skip
+        with quiet_first_class():
+            found = run_frames.compile(sig)  # type: ignore[attr-defined]
+        if key is not None:
+            _ENTRIES[key] = found
+    return found(*inputs)  # type: ignore[no-any-return]
+
+
+def _kernel_failed(sc: Scenario, inputs: LoopInputs, why: str) -> PluginError:
+    """The error of an entry point's run that ``why`` ended in its first unrecorded frame."""
+    f = int(np.argmax(np.isnan(inputs.frames[:, FRAME_MODE])))
+    return PluginError(f"{sc.guidance.algorithm} {why} (frame {f}, "
+                       f"t = {f * inputs.spf * inputs.dt:.2f} s)")  # fmt: skip
+
+
 def nominal_flight(sc: Scenario) -> Nominal:
     """``sc`` flown with no obstacle and no avoidance, for its whole duration (see the module
     doc): the flight that runs of ``sc``'s vehicle from ``sc``'s start follow until they avoid."""
@@ -92,7 +153,7 @@ def nominal_flight(sc: Scenario) -> Nominal:
                                                    "stop_rule": "duration"}),
     })  # fmt: skip
     inputs = loop_inputs(free, build_world(free))
-    status, k_end = run_frames(*inputs)
+    status, k_end = fly_frames(inputs)
     n_frames = k_end // inputs.spf if status == RUN_TIME_LIMIT else 0
     return nominal_of(inputs, n_frames)
 
@@ -161,7 +222,7 @@ def simulate_sighted(
     another algorithm on the same encounter, each frame that starts in the state that one
     started it in is not sensed and bounded again but copied: the same numbers, since what
     the LiDAR returns depends only on the UAV's state and the obstacles at the frame."""
-    if plugin is not None or entry(sc.guidance.algorithm).kernel is not None:
+    if plugin is not None:
         from hexavoid.sim.stepper import fly_stepped  # it builds on this module
 
         return fly_stepped(sc, plugin, nominal, sighting)
@@ -169,5 +230,14 @@ def simulate_sighted(
     world = build_world(sc) if sighting is None else sighting.world
     inputs = loop_inputs(sc, world, nominal, sighting)
     notes = start_notes(world, inputs)
-    status, k_end = run_frames(*inputs)
+    if entry(sc.guidance.algorithm).kernel is None:
+        status, k_end = fly_frames(inputs)
+    else:  # an entry point's kernel, in the same compiled loop
+        try:
+            status, k_end = fly_frames(inputs)
+        except Exception as err:
+            raise _kernel_failed(sc, inputs, f"raised {type(err).__name__}: {err}") from err
+        if status == RUN_KERNEL_REFUSED:
+            raise _kernel_failed(sc, inputs, "returned a mode other than 0 (GOAL) or 1 (AVOID), "
+                                 "or an r_cmd_ned other than 3 finite floats")  # fmt: skip
     return finish_run(sc, world, inputs, status, k_end, notes, wall0)

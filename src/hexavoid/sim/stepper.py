@@ -24,6 +24,7 @@ import numpy as np
 from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready
 from hexavoid.guidance.command import AVOID, yaw_command
 from hexavoid.guidance.contract import Decision, Mode, PluginError, Sphere, Track, View
+from hexavoid.guidance.kernel import KERNEL_MEMORY
 from hexavoid.guidance.plugin import as_plugin, command_of, decide
 from hexavoid.guidance.registry import NONE, entry
 from hexavoid.sim.frame import (
@@ -48,8 +49,6 @@ from hexavoid.vehicle.control import C_WH, C_WV, C_ZH, C_ZV
 from hexavoid.vehicle.dynamics import velocity_ned
 
 __all__ = ["Stepper", "fly_stepped", "KERNEL_MEMORY"]
-
-KERNEL_MEMORY = 16  # floats of state a compiled decision keeps between frames
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
