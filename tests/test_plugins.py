@@ -17,6 +17,7 @@ from hexavoid.guidance.contract import Decision, Mode, PluginError, View
 from hexavoid.guidance.plugin import as_plugin, load_plugin
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import ScenarioError, load_scenario
+from hexavoid.sim import stepper
 from hexavoid.sim.stepper import Stepper
 from test_stepper import same_run
 
@@ -150,6 +151,7 @@ def test_load_plugin_names_it_by_its_class() -> None:
 # --- entry points: a compiled decision from an installed distribution ----------------------
 
 _KERNEL = """
+import math
 import numpy as np
 from numba import njit
 
@@ -158,34 +160,126 @@ def to_goal(t_s, r_ned, v_ned, xhat, P, ready, r_s_m, seen, centre_ned, radius_m
             memory):
     memory[0] += 1.0
     return 0, goal_ned.copy()
+
+@njit
+def climb(t_s, r_ned, v_ned, xhat, P, ready, r_s_m, seen, centre_ned, radius_m, goal_ned,
+          memory):
+    # avoids (memory: the frames it has) when the track is within r_s + 3 m: 2 m above it
+    memory[0] += 1.0
+    if ready and math.hypot(xhat[0] - r_ned[0], xhat[3] - r_ned[1]) < r_s_m + 3.0:
+        memory[1] += 1.0
+        return 1, np.array([goal_ned[0], goal_ned[1], xhat[6] - r_s_m - 2.0])
+    return 0, goal_ned.copy()
+
+@njit
+def boom(t_s, r_ned, v_ned, xhat, P, ready, r_s_m, seen, centre_ned, radius_m, goal_ned,
+         memory):
+    if t_s > 1.0:
+        raise ValueError("kernel boom")
+    return 0, goal_ned.copy()
+
+@njit
+def bad_mode(t_s, r_ned, v_ned, xhat, P, ready, r_s_m, seen, centre_ned, radius_m, goal_ned,
+             memory):
+    return 7 if t_s > 0.5 else 0, goal_ned.copy()
 """
+_ENTRY_POINTS = {"demo_goal": "to_goal", "demo_climb": "climb", "demo_boom": "boom",
+                 "demo_bad_mode": "bad_mode"}  # fmt: skip
+
+
+def install_kernels(root: Path) -> None:
+    """A distribution in ``root`` with its METADATA and entry_points.txt, found as pip's once
+    ``root`` is on sys.path."""
+    (root / "hexplug_demo").mkdir()
+    (root / "hexplug_demo" / "__init__.py").write_text(_KERNEL)
+    info = root / "hexplug_demo-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hexplug-demo\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[hexavoid.guidance]\n" + "".join(
+        f"{name} = hexplug_demo:{fn}\n" for name, fn in _ENTRY_POINTS.items()))  # fmt: skip
 
 
 @pytest.fixture
 def installed_kernel(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
-    """A distribution on sys.path with its METADATA and entry_points.txt, found as pip's."""
-    (tmp_path / "hexplug_demo").mkdir()
-    (tmp_path / "hexplug_demo" / "__init__.py").write_text(_KERNEL)
-    info = tmp_path / "hexplug_demo-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hexplug-demo\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text(
-        "[hexavoid.guidance]\ndemo_goal = hexplug_demo:to_goal\n"
-    )
+    """The distribution of :func:`install_kernels` on sys.path; a fresh registry."""
+    install_kernels(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(registry, "_TABLE", dict(registry._TABLE))
     monkeypatch.setattr(registry, "_searched", False)
     return "demo_goal"
 
 
-def test_an_entry_point_kernel_is_found_and_flies(installed_kernel: str) -> None:
+@pytest.fixture
+def no_stepper(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """The Python-driven loop, counted: a run that reaches it records itself here."""
+    called: list[str] = []
+    real = stepper.Stepper.__init__
+
+    def counted(self: stepper.Stepper, *args: object, **kwargs: object) -> None:
+        called.append("Stepper")
+        real(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(stepper.Stepper, "__init__", counted)
+    return called
+
+
+def test_an_entry_point_kernel_is_found_and_flies(installed_kernel: str,
+                                                  no_stepper: list[str]) -> None:  # fmt: skip
     with pytest.raises(ValueError, match="unknown algorithm"):
         registry.entry("demo_goal_not_there")
     assert installed_kernel in registry.names()
     sc = load_scenario("sim2", [f"guidance.algorithm={installed_kernel}"])
     by_kernel = simulate(sc)
+    assert no_stepper == []  # flown by the compiled run_frames, not frame by frame
     same_run(simulate(load_scenario("sim2", ["guidance.algorithm=none"])), by_kernel, "algorithm")
     assert by_kernel.summary["algorithm"] == installed_kernel
+
+
+@pytest.mark.parametrize("name", ["sim1", "sim2"])
+def test_a_kernel_flies_in_the_compiled_loop_as_frame_by_frame(
+    installed_kernel: str, no_stepper: list[str], name: str
+) -> None:
+    """A kernel that avoids (its memory, AVOID, hexavoid's yaw rule) flies the same in
+    run_frames as through the Stepper (Stepper.kernel_command), bit for bit."""
+    sc = load_scenario(name, ["guidance.algorithm=demo_climb"])
+    compiled = simulate(sc)
+    assert no_stepper == []
+    stepped = stepper.fly_stepped(sc, None)[0]
+    assert no_stepper == ["Stepper"]
+    same_run(stepped, compiled)
+    assert np.any(compiled.trace["mode"] == 1)  # it avoided
+    by_none = simulate(load_scenario(name, ["guidance.algorithm=none"]))
+    assert not np.array_equal(by_none.trace["z_ned_m"], compiled.trace["z_ned_m"])
+
+
+def test_a_raising_kernel_names_its_error_and_frame(installed_kernel: str) -> None:
+    sc = load_scenario("sim2", ["guidance.algorithm=demo_boom"])
+    with pytest.raises(PluginError) as compiled:
+        simulate(sc)
+    with pytest.raises(PluginError) as stepped:
+        stepper.fly_stepped(sc, None)
+    assert str(compiled.value).startswith("demo_boom raised ValueError: kernel boom (frame 11, ")
+    assert str(compiled.value) == str(stepped.value)
+
+
+def test_an_invalid_kernel_decision_ends_its_run(installed_kernel: str) -> None:
+    with pytest.raises(PluginError, match=r"demo_bad_mode returned a mode other than 0 .* "
+                                          r"\(frame 6, t = 0.60 s\)"):  # fmt: skip
+        simulate(load_scenario("sim2", ["guidance.algorithm=demo_bad_mode"]))
+
+
+def test_a_kernel_row_in_a_campaign_is_nones(installed_kernel: str,
+                                             no_stepper: list[str]) -> None:  # fmt: skip
+    spec = load_campaign_spec("sim3", ['algorithms=["none", "demo_goal", "demo_boom"]'])
+    for index in range(3):
+        rows = {r["algorithm"]: r for r in scenario_rows(spec, 0, index, None, None)}
+        a, b = rows["none"], rows["demo_goal"]
+        assert a.get("error") is None and b.get("error") is None
+        for key in a:
+            if key not in ("algorithm", "wall_time_s", "separation_m"):
+                assert a[key] == b[key] or (a[key] != a[key] and b[key] != b[key]), key
+        assert rows["demo_boom"]["error"].startswith("PluginError: demo_boom raised ValueError")
+    assert no_stepper == []
 
 
 def test_without_the_distribution_the_name_is_unknown(monkeypatch: pytest.MonkeyPatch) -> None:

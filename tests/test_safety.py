@@ -27,15 +27,17 @@ def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
 
 @pytest.mark.slow
 def test_code_in_a_scenario_is_data_and_outputs_stay_under_out(tmp_path: Path) -> None:
-    canary = tmp_path / "pwned"
+    # the name holds no path (a tmp path's length grows with pytest's counter, and the name
+    # has a 100-character limit): the code would touch "pwned" in the command's folder
+    work = tmp_path / "cwd"
+    work.mkdir()
+    canary = work / "pwned"
     evil = tmp_path / "evil.toml"
     evil.write_text(
-        f'name = "__import__(\\"os\\").system(\\"touch {canary}\\")"\n'
+        'name = "__import__(\\"os\\").system(\\"touch pwned\\")"\n'
         "duration_s = 1.0\n"
         '[guidance]\nalgorithm = "none"\n'
     )
-    work = tmp_path / "cwd"
-    work.mkdir()
     proc = _run(["run", str(evil), "--out", str(tmp_path / "out"), "--no-plots"], work)
     assert "CODE 0" in proc.stdout, proc.stderr
     assert not canary.exists()
