@@ -15,9 +15,9 @@ from hexavoid.cli import main
 from hexavoid.guidance import registry
 from hexavoid.guidance.contract import Decision, Mode, PluginError, View
 from hexavoid.guidance.plugin import as_plugin, load_plugin
+from hexavoid.sim import stepper
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import ScenarioError, load_scenario
-from hexavoid.sim import stepper
 from hexavoid.sim.stepper import Stepper
 from test_stepper import same_run
 

@@ -77,7 +77,7 @@ def checked_kernel(kernel: Any, name: str) -> Any:
     except Exception as err:
         raise PluginError(f"{name}: does not compile for the kernel signature (docs/plugins.md)"
                           f": {type(err).__name__}: {err}") from err  # fmt: skip
-    got = kernel.overloads[KERNEL_ARGS].signature.return_type
+    got = kernel.overloads[KERNEL_ARGS].signature.return_type  # type: ignore[attr-defined]
     if got != KERNEL_NUMBA_SIGNATURE.return_type:
         raise PluginError(f"{name}: returns {got}, not (mode: int, r_cmd_ned: float64 array)")
     _checked[id(kernel)] = kernel

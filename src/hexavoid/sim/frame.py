@@ -3,8 +3,9 @@
 (:class:`hexavoid.sim.stepper.Stepper`), which call them in the same order:
 
 ``observe`` (sense and perceive, or copy a sighting) -> ``track_frame`` (the filter) ->
-a decision (``decide_builtin``, an entry point's ``decide_kernel`` or a plugin's) -> ``record_frame`` -> ``ends_at_goal`` (the
-stop rule) -> ``advance`` (the frame's 100 Hz steps, flown or copied from a nominal flight).
+a decision (``decide_builtin``, an entry point's ``decide_kernel`` or a plugin's) ->
+``record_frame`` -> ``ends_at_goal`` (the stop rule) -> ``advance`` (the frame's 100 Hz steps,
+flown or copied from a nominal flight).
 """
 
 from __future__ import annotations

@@ -73,7 +73,8 @@ def run_frames(
     init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
     safety_margin_m, hold_s, memory); ``kernel`` = (decide, memory) of an entry point
     (:mod:`hexavoid.guidance.kernel`; called when ``algorithm`` is ``A_KERNEL``; an invalid
-    decision ends the run with ``RUN_KERNEL_REFUSED`` at its frame's first step); ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
+    decision ends the run with ``RUN_KERNEL_REFUSED`` at its frame's first step);
+    ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
     ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
     (n_frames 0: none);
     ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`.
@@ -106,9 +107,10 @@ def run_frames(
 
 
 try:  # numba's own key of an argument's type (its dispatcher's), ~0.4 us a tuple
-    from numba._dispatcher import compute_fingerprint as _fingerprint
+    from numba._dispatcher import compute_fingerprint
 except ImportError:  # pragma: no cover - then every call types its arguments (~0.75 ms)
-    _fingerprint = None
+    compute_fingerprint = None  # type: ignore[assignment]
+_fingerprint: Any = compute_fingerprint
 
 _KERNEL_AT = LoopInputs._fields.index("kernel")
 with quiet_first_class():  # a tuple type unifies its items' types, which warns of them
