@@ -26,7 +26,7 @@ from hexavoid.guidance.contract import PluginError
 from hexavoid.jit import jit_enabled, njit
 
 __all__ = ["KERNEL_MEMORY", "KERNEL_ARGS", "KERNEL_NUMBA_SIGNATURE", "KERNEL_TYPE", "no_kernel",
-           "checked_kernel", "quiet_first_class"]  # fmt: skip
+           "NO_KERNEL", "checked_kernel", "quiet_first_class"]  # fmt: skip
 
 KERNEL_MEMORY = 16  # floats of state a compiled decision keeps between frames
 
@@ -58,6 +58,23 @@ def no_kernel(
     return 0, goal_ned.copy()
 
 
+class _NoKernel:
+    """:func:`no_kernel` as a built-in's run carries it: numba's wrapper-address protocol with
+    the address found once a process. Given the dispatcher itself, numba looks its addresses
+    up at every call of the loop (0.14 ms: measured, ``docs/performance.md``)."""
+
+    _address = 0
+
+    def __wrapper_address__(self, *_: Any) -> int:
+        if not self._address:
+            from numba.experimental.function_type import _get_wrapper_address
+
+            with quiet_first_class():
+                self._address = _get_wrapper_address(no_kernel, KERNEL_NUMBA_SIGNATURE)
+        return self._address
+
+
+NO_KERNEL = _NoKernel()  # never called: the loop calls the kernel only for A_KERNEL
 _checked: dict[int, Any] = {}
 
 

@@ -8,8 +8,10 @@ An entry says how runs of the algorithm are flown:
   into the frame loop (a decision passed to the loop as a function would cost the loop its
   on-disk cache, measured), so a built-in is added in ``guidance_step`` too;
 - ``kernel``: the compiled decision of a package's entry point (group ``hexavoid.guidance``,
-  :data:`ENTRY_POINT_GROUP`), flown frame by frame (``code`` is :data:`A_KERNEL`); its
-  signature is that of :data:`KERNEL_SIGNATURE` (``docs/plugins.md``);
+  :data:`ENTRY_POINT_GROUP`; ``code`` is :data:`A_KERNEL`), which the compiled frame loop
+  calls through its ``kernel`` argument, typed as one first-class function type for every
+  kernel (:mod:`hexavoid.guidance.kernel`), so the loop keeps its cache; its signature is
+  that of :data:`KERNEL_SIGNATURE` (``docs/plugins.md``);
 - ``models``: ``"scenario"`` measures with ``[guidance] bounding`` and tracks with the
   scenario's ``[estimator]``; ``"robust"`` with robust's own (``guidance/robust_params.py``).
   Two algorithms of the same models see the same (a campaign shares their sightings).

@@ -13,7 +13,7 @@ import numpy as np
 
 from hexavoid.estimation.track import Track
 from hexavoid.guidance.command import algorithm_code, new_memory
-from hexavoid.guidance.kernel import KERNEL_MEMORY, checked_kernel, no_kernel
+from hexavoid.guidance.kernel import KERNEL_MEMORY, NO_KERNEL, checked_kernel
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
 from hexavoid.guidance.registry import entry
 from hexavoid.guidance.robust_params import pack_robust, robust_estimator
@@ -113,9 +113,10 @@ def guidance_state(
 def kernel_state(gp: GuidanceParams) -> tuple:
     """The ``kernel`` argument of the loop: ``(decide, memory)``, the entry point's compiled
     decision (checked: :func:`~hexavoid.guidance.kernel.checked_kernel`) or, for a built-in,
-    :func:`~hexavoid.guidance.kernel.no_kernel`; ``memory`` zeros (``KERNEL_MEMORY``)."""
+    ``NO_KERNEL`` (:func:`~hexavoid.guidance.kernel.no_kernel`, never called); ``memory``
+    zeros (``KERNEL_MEMORY``)."""
     kernel = entry(gp.algorithm).kernel
-    decide = no_kernel if kernel is None else checked_kernel(kernel, gp.algorithm)
+    decide = NO_KERNEL if kernel is None else checked_kernel(kernel, gp.algorithm)
     return decide, np.zeros(KERNEL_MEMORY)
 
 
