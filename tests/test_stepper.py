@@ -77,3 +77,39 @@ def test_a_run_not_ended_has_no_result_and_an_ended_one_no_step() -> None:
     assert st.done and st.result().trace["t_s"].shape == (20,)
     with pytest.raises(RuntimeError, match="ended"):
         st.observe()
+
+
+def test_the_frame_separation_is_the_traces_over_each_frame_flown() -> None:
+    """frame_separation_m (a gym reward's truth) covers each frame's recorded steps and the
+    state it ended in: over a run, the least is the trace's least or the final state's."""
+    sc = load_scenario("sim1", ["guidance.algorithm=proposed"])
+    st = Stepper(sc)
+    with pytest.raises(RuntimeError, match="no frame"):
+        st.frame_separation_m()
+    assert st.exit_status is None
+    per_frame = []
+    while not st.done:
+        st.step_builtin()
+        per_frame.append(st.frame_separation_m())
+    result = st.result()
+    assert st.exit_status is result.exit_status
+    sep = result.trace["separation_m"]
+    spf = sc.steps_per_frame
+    for f in range(len(per_frame) - 1):  # each frame: its steps and the next frame's first
+        assert per_frame[f] == pytest.approx(sep[f * spf : (f + 1) * spf + 1].min(), abs=1e-12)
+    assert min(per_frame) <= result.summary["min_separation_m"] + 1e-6
+
+
+def test_known_is_the_state_and_tracks_without_sensing_also_after_the_end() -> None:
+    st = Stepper(load_scenario("sim1", ["guidance.algorithm=none", "duration_s=3.0"]))
+    while not st.done:
+        view = st.observe()
+        known = st.known()
+        assert known.measured == (None,)
+        assert np.array_equal(known.tracks[0].estimate, view.tracks[0].estimate)
+        assert np.array_equal(known.r_ned, view.r_ned)
+        st.step(Decision(Mode.GOAL, view.goal_ned))
+    end = st.known()  # the run's last state: the trace's last row flown one frame on
+    assert end.t_s == pytest.approx(3.0) and end.tracks[0].started
+    assert not np.array_equal(end.r_ned, view.r_ned)
+    assert st.exit_status == "time_limit"

@@ -16,6 +16,7 @@ a registered compiled decision, an agent::
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -42,7 +43,7 @@ from hexavoid.sim.loop import (
     finish_run,
     start_notes,
 )
-from hexavoid.sim.result import SimResult
+from hexavoid.sim.result import ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
 from hexavoid.vehicle.control import C_WH, C_WV, C_ZH, C_ZV
 from hexavoid.vehicle.dynamics import velocity_ned
@@ -83,6 +84,7 @@ class Stepper:
         self._f = 0
         self._seen: tuple[int, bool, np.ndarray, float] | None = None
         self._end: tuple[int, int] | None = None
+        self._flown: tuple[int, int] | None = None  # the steps [k0, k1) the last frame recorded
         ctl = self._in.vehicle[1]
         self._kp_h = ctl[C_WH] / (2.0 * ctl[C_ZH])  # eqs 8-9: v_cmd = K_p (r_cmd - r)
         self._kz = ctl[C_WV] / (2.0 * ctl[C_ZV])  # eq 7 as a velocity loop of that damping
@@ -91,6 +93,13 @@ class Stepper:
     def done(self) -> bool:
         """Whether the run has ended (time limit, stop rule or divergence)."""
         return self._end is not None
+
+    @property
+    def exit_status(self) -> ExitStatus | None:
+        """How the run ended (its result's ``exit_status``); None while it runs."""
+        if self._end is None:
+            return None
+        return (ExitStatus.TIME_LIMIT, ExitStatus.GOAL_REACHED, ExitStatus.DIVERGED)[self._end[0]]
 
     @property
     def frame(self) -> int:
@@ -113,13 +122,21 @@ class Stepper:
         """Sense, perceive and track this frame (once, however often called) and return what
         guidance may see of it (:class:`~hexavoid.guidance.contract.View`)."""
         n_seen, seen, centre, radius = self._observed()
+        return self._view(Sphere(_frozen(centre), float(radius), int(n_seen)) if seen else None)
+
+    def known(self) -> View:
+        """What guidance knows now, without sensing a frame: the UAV's present state and the
+        tracks as last updated, with no measurement (``measured`` all None). Also after the
+        run has ended (its last state: a gym environment's final observation)."""
+        return self._view(None)
+
+    def _view(self, sphere: Sphere | None) -> View:
         a, x = self._in, self._x
         xh, P, meta, delay = a.track[0], a.track[1], a.track[2], a.track[9]
         d_sm = a.guidance[3]
         track = Track(_frozen(xh), _frozen(P), bool(meta[M_STARTED] > 0.0),
                       bool(track_ready(meta, delay)), float(meta[M_RADIUS]),
                       float(meta[M_RADIUS] + d_sm))  # fmt: skip
-        sphere = Sphere(_frozen(centre), float(radius), int(n_seen)) if seen else None
         return View(
             frame=self._f, t_s=self._t_s(), r_ned=_frozen(x[0:3]),
             v_ned=_frozen(velocity_ned(x)), euler_rad=_frozen(x[6:9]),
@@ -177,6 +194,7 @@ class Stepper:
         record_frame(a.frames[f], mode, r_cmd, psi_cmd, n_seen, seen, centre, radius, a.track,
                      a.guidance[3])  # fmt: skip
         self._seen = None
+        self._flown = (k0, k0 + 1)
         if ends_at_goal(a.stop, mode, f, k0, x, velocity_ned(x), a.guidance[2], a.centres,
                         a.velocities, a.states, a.wrenches, a.velocities_ned):  # fmt: skip
             self._end = (RUN_GOAL_REACHED, k0 + 1)
@@ -184,10 +202,30 @@ class Stepper:
         self._x, ok = advance(x, f, k0, a.spf, a.dt, r_cmd, psi_cmd, a.vehicle, a.nominal,
                               a.states, a.wrenches, a.velocities_ned)  # fmt: skip
         self._f += 1
+        self._flown = (k0, k0 + a.spf)
         if not ok:
             self._end = (RUN_DIVERGED, k0 + a.spf)
         elif self._f == a.frames.shape[0]:
             self._end = (RUN_TIME_LIMIT, self._f * a.spf)
+
+    def frame_separation_m(self) -> float:
+        """The least true distance [m] from the UAV to an obstacle's surface (0 at contact,
+        inf with no obstacle) over the frame last flown: its recorded 100 Hz steps and the
+        state it ended in, as the trace's ``separation_m`` (NaN if the state is). The truth:
+        for a reward or a test, never for guidance."""
+        if self._flown is None:
+            raise RuntimeError("no frame has been flown")
+        k0, k1 = self._flown
+        a = self._in
+        r = np.vstack((a.states[k0:k1, 0:3], self._x[None, 0:3]))
+        t = np.append(np.arange(k0, k1) * a.dt, self._t_s())[:, None]
+        least = math.inf
+        for ob in self._world.obstacles:
+            gap = float((np.sqrt(np.sum((r - ob.position(t)) ** 2, axis=1)) - ob.radius_m).min())
+            if gap != gap:
+                return math.nan
+            least = min(least, max(0.0, gap))
+        return least
 
     def result(self) -> SimResult:
         """The run's result, as :func:`~hexavoid.sim.loop.simulate` makes it."""
