@@ -143,10 +143,10 @@ class AvoidEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         return observation(self._view, self.n_tracks), self._info(None, None)
 
     def velocity_command(self, action: Any) -> np.ndarray:
-        """The velocity command [m/s, NED] of ``action`` (clipped to [-1, 1]; a horizontal
-        part of norm above 1 scaled to 1)."""
+        """The velocity command [m/s, NED] of ``action`` (clipped to [-1, 1], NaN made 0; a
+        horizontal part of norm above 1 scaled to 1)."""
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
-        a = np.nan_to_num(a)  # NaN: 0
+        a[np.isnan(a)] = 0.0
         h = math.hypot(a[0], a[1])
         scale = self.max_speed_mps / max(1.0, h)
         return np.array([a[0] * scale, a[1] * scale, a[2] * self.max_vertical_mps])

@@ -30,6 +30,7 @@ diverged state only) made 0.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -68,10 +69,17 @@ def names(n_tracks: int) -> tuple[str, ...]:
 
 def bounds(n_tracks: int) -> tuple[np.ndarray, np.ndarray]:
     """The observation space's low and high (float32): +-bound, flags in [0, 1]."""
+    low, high = _bounds(n_tracks)
+    return low.copy(), high.copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _bounds(n_tracks: int) -> tuple[np.ndarray, np.ndarray]:
     high = np.array(_OWN_BOUND + _SLOT_BOUND * n_tracks, dtype=np.float32)
     low = -high
     for k in range(n_tracks):
         low[[OWN + k * SLOT + i for i in _FLAGS]] = 0.0
+    low.flags.writeable = high.flags.writeable = False  # cached
     return low, high
 
 
@@ -97,6 +105,6 @@ def observation(view: View, n_tracks: int) -> np.ndarray:
         obs[s + 6 : s + 9] = e[2::3]
         obs[s + 9] = track.r_s_m
         obs[s + 10 : s + 13] = (1.0, float(track.ready), float(sphere is not None))
-    low, high = bounds(n_tracks)
-    obs = np.nan_to_num(obs, nan=0.0, posinf=math.inf, neginf=-math.inf)
+    low, high = _bounds(n_tracks)
+    obs[np.isnan(obs)] = 0.0  # a diverged state only
     return np.clip(obs, low, high).astype(np.float32)
