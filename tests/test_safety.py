@@ -27,15 +27,17 @@ def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
 
 @pytest.mark.slow
 def test_code_in_a_scenario_is_data_and_outputs_stay_under_out(tmp_path: Path) -> None:
-    canary = tmp_path / "pwned"
+    work = tmp_path / "cwd"
+    work.mkdir()
+    # relative to the run's folder: a name of tmp_path's length passes the 100-character limit
+    # only while pytest's numbered base folder has two digits
+    canary = work / "pwned"
     evil = tmp_path / "evil.toml"
     evil.write_text(
-        f'name = "__import__(\\"os\\").system(\\"touch {canary}\\")"\n'
+        'name = "__import__(\\"os\\").system(\\"touch pwned\\")"\n'
         "duration_s = 1.0\n"
         '[guidance]\nalgorithm = "none"\n'
     )
-    work = tmp_path / "cwd"
-    work.mkdir()
     proc = _run(["run", str(evil), "--out", str(tmp_path / "out"), "--no-plots"], work)
     assert "CODE 0" in proc.stdout, proc.stderr
     assert not canary.exists()
