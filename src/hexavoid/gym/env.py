@@ -10,6 +10,7 @@ does, as a plugin does (``docs/plugins.md``). See ``docs/gym.md``.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -47,7 +48,8 @@ class AvoidEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     - ``campaign``: a campaign spec, a built-in name (``"sim3"``) or a TOML file; ``sets``:
       its ``--set``-style overrides (``"base.guidance.speed_limit_mps=3.5"``);
       ``encounters``: a CSV or Parquet encounter table flown instead of the spec's
-      generator (``encounters.file=PATH``). An episode is the encounter of one campaign
+      generator (``encounters.file=PATH``; a relative path from the current folder for a
+      built-in spec, else from the spec file's). An episode is the encounter of one campaign
       index, ``0 <= index < n_scenarios`` (the spec's; a table's rows): the row that
       ``hexavoid campaign`` flies with the spec's seed.
     - ``max_speed_mps`` [m/s]: the bound of the commanded horizontal speed (the norm of its
@@ -80,7 +82,8 @@ class AvoidEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         if int(n_tracks) != n_tracks or n_tracks < 0:
             raise ValueError(f"n_tracks: must be a whole number >= 0, got {n_tracks!r}")
         self.render_mode = render_mode
-        extra = [f"encounters.file={encounters}"] if encounters is not None else []
+        # a TOML string, whatever the path looks like (a bare 123 would parse as a number)
+        extra = [f"encounters.file={json.dumps(str(encounters))}"] if encounters else []
         self.campaign_spec: CampaignSpec = load_campaign_spec(campaign, [*sets, *extra])
         self.n_encounters = self.campaign_spec.n_scenarios
         self.max_speed_mps = _positive("max_speed_mps", max_speed_mps)
