@@ -20,6 +20,7 @@ import os
 import re
 import secrets
 import socket
+import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Literal
@@ -119,7 +120,7 @@ def writer_lock(out: Path, what: str) -> Iterator[Path]:
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        holder = os.pread(fd, 300, 0).decode("utf-8", "replace").strip() or "another process"
+        holder = _holder(fd)
         os.close(fd)
         raise UserError(
             f"--out {out} is in use by {holder}; wait for it to end or use another --out"
@@ -137,6 +138,17 @@ def writer_lock(out: Path, what: str) -> Iterator[Path]:
     finally:
         _held.discard(key)
         os.close(fd)  # releases the lock
+
+
+def _holder(fd: int) -> str:
+    """Who holds the lock, from the line the holder writes just after taking it (read again
+    for up to 0.2 s, since a lock taken a moment ago may not have its line yet)."""
+    for _ in range(20):
+        line = os.pread(fd, 300, 0).decode("utf-8", "replace").strip()
+        if line:
+            return line
+        time.sleep(0.01)
+    return "another process"
 
 
 def _entries(out: Path) -> list[str]:
