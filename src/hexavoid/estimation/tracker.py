@@ -1,0 +1,235 @@
+"""A fixed-capacity multi-target tracker: one 9-state filter of eqs 19-22 per track (issue 16).
+
+Each frame, :func:`tracker_step` takes the measured spheres of the frame's clusters (rows
+``[cx, cy, cz, r]`` [m, NED]) and, in place:
+
+1. predicts every live track's centre (``kf_predict`` on a copy of its filter);
+2. **gates**: cluster j gates to track k when ``|c_j - prediction_k| <= gate_m + r_k``, with
+   ``r_k`` the track's running maximum radius (a partly seen sphere's measured centre lies up
+   to about its radius from the true one); Euclidean, since Table 1's R (1e-8 m^2) would make
+   a Mahalanobis gate far narrower than a cap's bias;
+3. **merges**: a cluster to which two or more live tracks gate, each with ``r_j >
+   merge_ratio * r_k``, is two obstacles seen as one: it feeds no track (each of them
+   coasts) and starts none;
+4. **assigns** (global nearest neighbour): the other clusters by the least total distance
+   (:func:`~hexavoid.estimation.assignment.assign_min_cost`), a pair outside the gate costing
+   :data:`OUT_OF_GATE` (more than any sum of gated distances: the most gated pairs win, then
+   the least distance), such pairs then dropped;
+5. **updates**: an assigned track by its cluster's centre, any other by the virtual
+   measurement of eq 22 (coasting), both through
+   :func:`~hexavoid.estimation.track.track_step` (which keeps the running max radius);
+6. **confirms and deletes**: a tentative track is confirmed once seen in ``confirm_m`` of
+   its first ``confirm_n`` frames, and deleted as soon as it no longer can; a confirmed track
+   is deleted when unseen for more than ``coast_frames`` frames in a row;
+7. **births**: a cluster neither assigned nor merged that gates to no live track starts a
+   tentative track (filter at ``x0``, ``P0``, its position at the centre) in the first free
+   slot, with the next id (ids are unique and increase; a full tracker starts none). A cluster
+   of a split, or a second cluster of one obstacle, that gates to a track starts none.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from hexavoid.estimation.assignment import assign_min_cost, assignment_work
+from hexavoid.estimation.kalman import kf_predict, transition_matrix
+from hexavoid.estimation.track import M_RADIUS, track_step
+from hexavoid.jit import copy_into, njit
+from hexavoid.params import EstimatorParams
+
+__all__ = ["TrackerParams", "pack_tracker", "Tracks", "new_tracks", "tracker_filter",
+           "tracker_step", "DELETED", "TENTATIVE", "CONFIRMED", "OUT_OF_GATE",
+           "T_ID", "T_STATUS", "T_HITS", "T_AGE", "T_MISSES"]  # fmt: skip
+
+DELETED, TENTATIVE, CONFIRMED = 0, 1, 2  # a track's status; a DELETED slot is free
+T_ID, T_STATUS, T_HITS, T_AGE, T_MISSES = 0, 1, 2, 3, 4  # columns of Tracks.info
+TP_GATE, TP_M, TP_N, TP_COAST, TP_MERGE = 0, 1, 2, 3, 4  # pack_tracker's order
+OUT_OF_GATE = 1e9  # [m] the cost of a pair outside the gate
+_NOT_STARTED = np.array([0.0, -1.0, 0.0])  # track.py's meta of a track not started
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """The tracker's settings (module doc)."""
+
+    gate_m: float = 1.0  # added to a track's radius: 10 m/s of unmodelled motion a frame
+    confirm_m: int = 2  # seen in this many ...
+    confirm_n: int = 3  # ... of a track's first frames: confirmed
+    coast_frames: int = 5  # frames a confirmed track coasts unseen (0.5 s at 10 Hz)
+    merge_ratio: float = 1.2  # a merged cluster's radius exceeds each track's by this factor
+
+
+def pack_tracker(tp: TrackerParams) -> np.ndarray:
+    """Flat float array in the ``TP_*`` order."""
+    return np.array([tp.gate_m, tp.confirm_m, tp.confirm_n, tp.coast_frames, tp.merge_ratio],
+                    dtype=float)  # fmt: skip
+
+
+class Tracks(NamedTuple):
+    """The tracker's state for up to K tracks and C clusters a frame, updated in place."""
+
+    x: np.ndarray  # (K, 9) estimates, eq 19's order [m, m/s, m/s^2, NED]
+    P: np.ndarray  # (K, 9, 9) their covariances
+    meta: np.ndarray  # (K, 3) track.py's meta: [started, frames since birth, max radius m]
+    info: np.ndarray  # (K, 5) int64: id, status, hits, age [frames], frames unseen in a row
+    next_id: np.ndarray  # (1,) int64: the id the next track gets
+    predicted: np.ndarray  # (K, 3) this frame's predicted centres [m, NED]
+    assoc: np.ndarray  # output (C,) int64: the slot a cluster fed or started, else -1
+    merged: np.ndarray  # output (C,) bool: the cluster was judged two obstacles as one
+    work: tuple  # the costs (K, C), rows' slots, columns' clusters, assignment, filter copy
+
+
+def new_tracks(capacity: int, max_clusters: int) -> Tracks:
+    """An empty tracker for ``capacity`` tracks and up to ``max_clusters`` clusters a frame."""
+    K, C = capacity, max_clusters
+    info = np.zeros((K, 5), np.int64)
+    work = (np.empty((K, C)), np.empty(K, np.int64), np.empty(K, np.int64),
+            np.empty(C, np.int64), assignment_work(K, C), np.empty(9), np.empty((9, 9)))  # fmt: skip
+    return Tracks(np.zeros((K, 9)), np.zeros((K, 9, 9)), np.zeros((K, 3)), info,
+                  np.zeros(1, np.int64), np.zeros((K, 3)), np.full(C, -1, np.int64),
+                  np.zeros(C, np.bool_), work)  # fmt: skip
+
+
+def tracker_filter(ep: EstimatorParams, period_s: float, exact_transition: bool) -> tuple:
+    """``(F, Q, R, x0, P0, period_s)``: every track's filter, as :class:`Track`'s."""
+    return (transition_matrix(period_s, exact_transition), np.diag(ep.q_diag),
+            np.diag(ep.r_diag_m2), np.array(ep.x0, dtype=float),
+            np.diag(ep.p0_diag).astype(float), period_s)  # fmt: skip
+
+
+@njit
+def _distance(a: np.ndarray, k: int, meas: np.ndarray, j: int) -> float:
+    dx, dy, dz = a[k, 0] - meas[j, 0], a[k, 1] - meas[j, 1], a[k, 2] - meas[j, 2]
+    return float(np.sqrt(dx * dx + dy * dy + dz * dz))
+
+
+@njit
+def _gates(t: Tracks, k: int, meas: np.ndarray, j: int, gate_m: float) -> bool:
+    return _distance(t.predicted, k, meas, j) <= gate_m + t.meta[k, M_RADIUS]
+
+
+@njit
+def _predict(t: Tracks, F: np.ndarray, Q: np.ndarray) -> None:
+    xs, Ps = t.work[5], t.work[6]
+    for k in range(t.info.shape[0]):
+        if t.info[k, T_STATUS] == DELETED:
+            continue
+        copy_into(xs, t.x[k])
+        for i in range(9):
+            copy_into(Ps[i], t.P[k, i])
+        kf_predict(xs, Ps, F, Q)
+        t.predicted[k, 0], t.predicted[k, 1], t.predicted[k, 2] = xs[0], xs[3], xs[6]
+
+
+@njit
+def _mark_merged(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, ratio: float) -> None:
+    for j in range(n_meas):
+        count = 0
+        for k in range(t.info.shape[0]):
+            if (t.info[k, T_STATUS] != DELETED and _gates(t, k, meas, j, gate_m)
+                    and meas[j, 3] > ratio * t.meta[k, M_RADIUS]):  # fmt: skip
+                count += 1
+        t.merged[j] = count >= 2
+
+
+@njit
+def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float) -> None:
+    """Global nearest neighbour of the live tracks and the clusters not merged: ``assoc``."""
+    cost, rows, row_col, cols, aw = t.work[0], t.work[1], t.work[2], t.work[3], t.work[4]
+    nr = nc = 0
+    for k in range(t.info.shape[0]):
+        if t.info[k, T_STATUS] != DELETED:
+            rows[nr] = k
+            nr += 1
+    for j in range(n_meas):
+        t.assoc[j] = -1
+        if not t.merged[j]:
+            cols[nc] = j
+            nc += 1
+    for r in range(nr):
+        for c in range(nc):
+            k, j = rows[r], cols[c]
+            gated = _gates(t, k, meas, j, gate_m)
+            cost[r, c] = _distance(t.predicted, k, meas, j) if gated else OUT_OF_GATE
+    assign_min_cost(cost, nr, nc, row_col, aw)
+    for r in range(nr):
+        c = row_col[r]
+        if c >= 0 and cost[r, c] < OUT_OF_GATE:
+            t.assoc[cols[c]] = rows[r]
+
+
+@njit
+def _judge(t: Tracks, k: int, m: int, n: int, coast: int) -> None:
+    """Confirm or delete track ``k`` after its frame (module doc, 6)."""
+    info = t.info[k]
+    if info[T_STATUS] == TENTATIVE:
+        if info[T_HITS] >= m:
+            info[T_STATUS] = CONFIRMED
+        elif info[T_HITS] + (n - 1 - info[T_AGE]) < m:
+            info[T_STATUS] = DELETED
+    elif info[T_MISSES] > coast:
+        info[T_STATUS] = DELETED
+
+
+@njit
+def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: tuple,
+                 params: np.ndarray) -> None:  # fmt: skip
+    """Advance the tracker ``t`` (:func:`new_tracks`) one frame with the clusters' spheres
+    ``meas[:n_meas]`` (rows [cx, cy, cz, r] [m, NED]; n_meas up to its cluster capacity),
+    ``filt`` of :func:`tracker_filter` and ``params`` of :func:`pack_tracker`; writes
+    ``t.assoc`` and ``t.merged`` for the clusters (module doc)."""
+    F, Q, R, x0, P0, period_s = filt
+    gate_m, ratio = params[TP_GATE], params[TP_MERGE]
+    m, n, coast = int(params[TP_M]), int(params[TP_N]), int(params[TP_COAST])
+    _predict(t, F, Q)
+    _mark_merged(t, meas, n_meas, gate_m, ratio)
+    _assign(t, meas, n_meas, gate_m)
+    born = t.work[3]  # the clusters that start a track, judged before any update
+    n_born = 0
+    for j in range(n_meas):
+        if t.assoc[j] < 0 and not t.merged[j]:
+            alone = True
+            for k in range(t.info.shape[0]):
+                if t.info[k, T_STATUS] != DELETED and _gates(t, k, meas, j, gate_m):
+                    alone = False
+            if alone:
+                born[n_born] = j
+                n_born += 1
+    fed = t.work[1]  # a slot's cluster this frame, or -1
+    for k in range(t.info.shape[0]):
+        fed[k] = -1
+    for j in range(n_meas):
+        if t.assoc[j] >= 0:
+            fed[t.assoc[j]] = j
+    for k in range(t.info.shape[0]):
+        info = t.info[k]
+        if info[T_STATUS] == DELETED:
+            continue
+        j = fed[k]
+        track_step(t.x[k], t.P[k], t.meta[k], meas[max(j, 0), :3], j >= 0,
+                   meas[max(j, 0), 3], F, Q, R, period_s, True, False)  # fmt: skip
+        info[T_AGE] += 1
+        info[T_HITS] += 1 if j >= 0 and info[T_AGE] < n else 0
+        info[T_MISSES] = 0 if j >= 0 else info[T_MISSES] + 1
+        _judge(t, k, m, n, coast)
+    k = 0
+    for b in range(n_born):
+        while k < t.info.shape[0] and t.info[k, T_STATUS] != DELETED:
+            k += 1
+        if k == t.info.shape[0]:
+            break
+        j = born[b]
+        copy_into(t.x[k], x0)
+        for i in range(9):
+            copy_into(t.P[k, i], P0[i])
+        copy_into(t.meta[k], _NOT_STARTED)
+        track_step(t.x[k], t.P[k], t.meta[k], meas[j, :3], True, meas[j, 3], F, Q, R,
+                   period_s, True, False)  # fmt: skip
+        t.info[k, T_ID], t.info[k, T_STATUS] = t.next_id[0], TENTATIVE
+        t.info[k, T_HITS], t.info[k, T_AGE], t.info[k, T_MISSES] = 1, 0, 0
+        t.next_id[0] += 1
+        t.assoc[j] = k
+        _judge(t, k, m, n, coast)

@@ -1,0 +1,57 @@
+"""Benchmark of :func:`hexavoid.perception.clusters.clusters_into` on a LiDAR frame.
+
+Five spheres (radius 2.2 m, 5 m apart, Table 1's point spacing of 0.1 m) in front of a UAV hovering
+at 5 m, all inside the default LiDAR's field of view: about 30 000 visible points. Prints the
+median and quartiles of ``--repeat`` timed calls in each of ``--rounds`` rounds (the first call,
+which loads or compiles the kernel, is not timed). Usage::
+
+    .venv/bin/python tools/bench_clusters.py [--repeat 200] [--rounds 5] [--tol 0.25]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from hexavoid.params import LidarParams
+from hexavoid.perception.clusters import cluster_work, clusters_into
+from hexavoid.sensing.lidar import pack_lidar, visible_points
+from hexavoid.world.obstacles import sphere_surface_points
+
+CENTRES_NED = tuple((7.5, y, -5.0) for y in (-10.0, -5.0, 0.0, 5.0, 10.0))
+
+
+def frame_cloud(radius_m: float = 2.2, spacing_m: float = 0.1) -> np.ndarray:
+    """The points (n, 3) [m, NED] the LiDAR returns of the five spheres."""
+    x_uav = np.zeros(12)
+    x_uav[2] = -5.0
+    lid = pack_lidar(LidarParams(vfov_deg=60.0))
+    surface = sphere_surface_points(radius_m, spacing_m)
+    return np.concatenate([visible_points(surface + np.array(c), x_uav, lid) for c in CENTRES_NED])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=200)
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--tol", type=float, default=0.25)
+    ap.add_argument("--min-points", type=int, default=3)
+    args = ap.parse_args()
+    pts = frame_cloud()
+    work = cluster_work(pts.shape[0])
+    n_clusters = clusters_into(pts, args.tol, args.min_points, work)
+    print(f"{pts.shape[0]} points, {n_clusters} clusters (tol {args.tol} m)")
+    for r in range(args.rounds):
+        times = np.empty(args.repeat)
+        for k in range(args.repeat):
+            t0 = time.perf_counter()
+            clusters_into(pts, args.tol, args.min_points, work)
+            times[k] = time.perf_counter() - t0
+        q1, med, q3 = np.percentile(times * 1e3, [25, 50, 75])
+        print(f"round {r}: median {med:.3f} ms (quartiles {q1:.3f}-{q3:.3f})")
+
+
+if __name__ == "__main__":
+    main()
