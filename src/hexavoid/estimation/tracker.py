@@ -86,8 +86,9 @@ def new_tracks(capacity: int, max_clusters: int) -> Tracks:
     """An empty tracker for ``capacity`` tracks and up to ``max_clusters`` clusters a frame."""
     K, C = capacity, max_clusters
     info = np.zeros((K, 5), np.int64)
-    work = (np.empty((K, C)), np.empty(K, np.int64), np.empty(K, np.int64),
-            np.empty(C, np.int64), assignment_work(K, C), np.empty(9), np.empty((9, 9)))  # fmt: skip
+    i64 = np.int64
+    work = (np.empty((K, C)), np.empty(K, i64), np.empty(K, i64), np.empty(C, i64),
+            assignment_work(K, C), np.empty(9), np.empty((9, 9)))  # fmt: skip
     return Tracks(np.zeros((K, 9)), np.zeros((K, 9, 9)), np.zeros((K, 3)), info,
                   np.zeros(1, np.int64), np.zeros((K, 3)), np.full(C, -1, np.int64),
                   np.zeros(C, np.bool_), work)  # fmt: skip

@@ -64,8 +64,8 @@ def cluster_work(n_max: int) -> ClusterWork:
     size = 1 << (2 * n - 1).bit_length()
     i64 = np.int64
     return ClusterWork(np.empty(n, i64), np.empty(n, i64), np.empty(n + 1, i64),
-                       np.empty((size, 2), i64), np.empty(n, i64),
-                       np.empty(n, np.bool_), np.empty(n, i64), np.empty(n, i64), np.empty(n + 1, i64),
+                       np.empty((size, 2), i64), np.empty(n, i64), np.empty(n, np.bool_),
+                       np.empty(n, i64), np.empty(n, i64), np.empty(n + 1, i64),
                        np.empty((n, 3)))  # fmt: skip
 
 
@@ -168,9 +168,9 @@ def _joined(Q: np.ndarray, tol2: float, parent: np.ndarray, s: int, e: int, t: i
 @njit
 def _join(tol2: float, w: ClusterWork, mask: int, nv: int) -> None:
     """Union-find over the points of each voxel (in ``w.grouped``) against itself, then
-    against its 13 later neighbours, one offset at a time (in :data:`_HALF`'s order). A voxel whose points are one component after the first
-    pass (``whole``) meets a whole neighbour by one find each, and a distance search only when
-    they differ."""
+    against its 13 later neighbours, one offset at a time (in ``_HALF``'s order). A voxel
+    whose points are one component after the first pass (``whole``) meets a whole neighbour
+    by one find each, and by a distance search only when their components differ."""
     Q, parent, vs, whole = w.grouped, w.parent, w.voxel_start, w.whole
     for k in range(vs[nv]):
         parent[k] = k
