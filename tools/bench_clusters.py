@@ -1,4 +1,5 @@
-"""Benchmark of :func:`hexavoid.perception.clusters.clusters_into` on a LiDAR frame.
+"""Benchmark of :func:`hexavoid.perception.clusters.clusters_into` on a LiDAR frame, and of
+:func:`hexavoid.estimation.tracker.tracker_step` with 16 tracks and 16 clusters.
 
 Five spheres (radius 2.2 m, 5 m apart, Table 1's point spacing of 0.1 m) in front of a UAV hovering
 at 5 m, all inside the default LiDAR's field of view: about 30 000 visible points. Prints the
@@ -15,7 +16,14 @@ import time
 
 import numpy as np
 
-from hexavoid.params import LidarParams
+from hexavoid.estimation.tracker import (
+    TrackerParams,
+    new_tracks,
+    pack_tracker,
+    tracker_filter,
+    tracker_step,
+)
+from hexavoid.params import EstimatorParams, LidarParams
 from hexavoid.perception.clusters import cluster_work, clusters_into
 from hexavoid.sensing.lidar import pack_lidar, visible_points
 from hexavoid.world.obstacles import sphere_surface_points
@@ -51,6 +59,16 @@ def main() -> None:
             times[k] = time.perf_counter() - t0
         q1, med, q3 = np.percentile(times * 1e3, [25, 50, 75])
         print(f"round {r}: median {med:.3f} ms (quartiles {q1:.3f}-{q3:.3f})")
+    tracks, meas = new_tracks(16, 16), np.zeros((16, 4))
+    filt, params = tracker_filter(EstimatorParams(), 0.1, False), pack_tracker(TrackerParams())
+    meas[:, 1], meas[:, 3] = np.arange(16) * 3.0, 0.5  # 16 spheres 3 m apart, moving at 2 m/s
+    times = np.empty(2000)
+    for k in range(times.shape[0]):
+        meas[:, 0] += 0.2
+        t0 = time.perf_counter()
+        tracker_step(meas, 16, tracks, filt, params)
+        times[k] = time.perf_counter() - t0
+    print(f"tracker_step, 16 tracks x 16 clusters: median {np.median(times[1:]) * 1e6:.1f} us")
 
 
 if __name__ == "__main__":
