@@ -95,10 +95,11 @@ def new_tracks(capacity: int, max_clusters: int) -> Tracks:
 
 
 def tracker_filter(ep: EstimatorParams, period_s: float, exact_transition: bool) -> tuple:
-    """``(F, Q, R, x0, P0, period_s)``: every track's filter, as :class:`Track`'s."""
+    """``(F, Q, R, x0, P0, period_s, coast_by_prediction)``: every track's filter, as
+    :class:`Track`'s (an unseen frame as ``ep.unseen`` says)."""
     return (transition_matrix(period_s, exact_transition), np.diag(ep.q_diag),
             np.diag(ep.r_diag_m2), np.array(ep.x0, dtype=float),
-            np.diag(ep.p0_diag).astype(float), period_s)  # fmt: skip
+            np.diag(ep.p0_diag).astype(float), period_s, ep.unseen == "predict")  # fmt: skip
 
 
 @njit
@@ -182,7 +183,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: tuple,
     ``meas[:n_meas]`` (rows [cx, cy, cz, r] [m, NED]; n_meas up to its cluster capacity),
     ``filt`` of :func:`tracker_filter` and ``params`` of :func:`pack_tracker`; writes
     ``t.assoc`` and ``t.merged`` for the clusters (module doc)."""
-    F, Q, R, x0, P0, period_s = filt
+    F, Q, R, x0, P0, period_s, predict = filt
     gate_m, ratio = params[TP_GATE], params[TP_MERGE]
     m, n, coast = int(params[TP_M]), int(params[TP_N]), int(params[TP_COAST])
     _predict(t, F, Q)
@@ -211,7 +212,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: tuple,
             continue
         j = fed[k]
         track_step(t.x[k], t.P[k], t.meta[k], meas[max(j, 0), :3], j >= 0,
-                   meas[max(j, 0), 3], F, Q, R, period_s, True, False)  # fmt: skip
+                   meas[max(j, 0), 3], F, Q, R, period_s, True, False, predict)  # fmt: skip
         info[T_AGE] += 1
         info[T_HITS] += 1 if j >= 0 and info[T_AGE] < n else 0
         info[T_MISSES] = 0 if j >= 0 else info[T_MISSES] + 1
@@ -228,7 +229,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: tuple,
             copy_into(t.P[k, i], P0[i])
         copy_into(t.meta[k], _NOT_STARTED)
         track_step(t.x[k], t.P[k], t.meta[k], meas[j, :3], True, meas[j, 3], F, Q, R,
-                   period_s, True, False)  # fmt: skip
+                   period_s, True, False, predict)  # fmt: skip
         t.info[k, T_ID], t.info[k, T_STATUS] = t.next_id[0], TENTATIVE
         t.info[k, T_HITS], t.info[k, T_AGE], t.info[k, T_MISSES] = 1, 0, 0
         t.next_id[0] += 1
