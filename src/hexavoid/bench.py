@@ -100,10 +100,11 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     guidance = guidance_state(gp, np.zeros(3), 0.0)
     radii = np.array([1.0])
     buf, fp_work = frame_work((surface,))
+    counts = np.empty(1)
     out = np.empty((frames, 2))
     for f in range(frames):
         t0 = time.perf_counter()
-        pts = sense(x, f, (surface,), centres, radii, lid, buf)
+        pts = sense(x, f, (surface,), centres, radii, lid, buf, counts)
         t1 = time.perf_counter()
         seen, centre, radius = perceive(pts, ENCLOSE_FARTHEST_PAIR, fp_work)
         frame_step(seen, centre, radius, x, v_ned, f * lp.period_s, track, guidance)

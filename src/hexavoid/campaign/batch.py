@@ -44,17 +44,25 @@ def error_rows(spec: CampaignSpec, index: int, error: str) -> list[dict[str, Any
             for a in spec.flown]  # fmt: skip
 
 
-def _draw_fields(enc: Encounter) -> dict[str, Any]:
-    rx, ry, rz = enc.r0_ned
-    vx, vy, vz = enc.v0_ned
-    ax, ay, az = enc.a_ned
+def _obstacle_fields(o: Encounter) -> dict[str, Any]:
+    rx, ry, rz = o.r0_ned
+    vx, vy, vz = o.v0_ned
+    ax, ay, az = o.a_ned
     return {
-        "excluded": enc.excluded, "rejected_draws": enc.rejected_draws, "l_p_m": enc.l_p_m,
-        "t_go_s": enc.t_go_s, "v_o_mps": enc.v_o_mps, "a_o_mps2": enc.a_o_mps2,
-        "theta_p_rad": enc.theta_p_rad, "varphi_p_rad": enc.varphi_p_rad,
-        "radius_m": enc.radius_m, "obs_x0_ned_m": rx, "obs_y0_ned_m": ry, "obs_z0_ned_m": rz,
+        "radius_m": o.radius_m, "obs_x0_ned_m": rx, "obs_y0_ned_m": ry, "obs_z0_ned_m": rz,
         "obs_vx0_ned_mps": vx, "obs_vy0_ned_mps": vy, "obs_vz0_ned_mps": vz,
         "obs_ax_ned_mps2": ax, "obs_ay_ned_mps2": ay, "obs_az_ned_mps2": az,
+    }  # fmt: skip
+
+
+def _draw_fields(enc: Encounter) -> dict[str, Any]:
+    obstacles = [_obstacle_fields(o) for o in enc.obstacles]
+    return {
+        "excluded": enc.excluded, "rejected_draws": sum(o.rejected_draws for o in enc.obstacles),
+        "l_p_m": enc.l_p_m,
+        "t_go_s": enc.t_go_s, "v_o_mps": enc.v_o_mps, "a_o_mps2": enc.a_o_mps2,
+        "theta_p_rad": enc.theta_p_rad, "varphi_p_rad": enc.varphi_p_rad,
+        **obstacles[0], "n_obstacles": len(obstacles), "obstacles": obstacles,
     }  # fmt: skip
 
 
@@ -91,6 +99,8 @@ def scenario_rows(
             fits = next((s for s in sightings if s.depends_on == key), None)
             result, seen = simulate_sighted(sc, nominal, fits, plugin if by_plugin else None)
             outcome = {k: result.summary[k] for k in _OUTCOME}
+            outcome["obstacles"] = [{**o, **of} for o, of in zip(
+                row["obstacles"], result.obstacles, strict=True)]  # fmt: skip
             outcome["separation_m"] = result.trace["separation_m"][:: spec.series_stride].astype(
                 np.float32
             )

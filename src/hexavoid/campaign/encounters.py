@@ -6,7 +6,10 @@ acceleration (SI units, NED), named as in ``runs.parquet`` so that a campaign's 
 be flown again. The format is chosen by the file's extension (:data:`FORMATS`); CSV is read
 with pyarrow.csv, every value as text (surrounding blanks ignored) and then parsed, so that a
 bad value is named by its row (1-based, the header not counted) and column. An encounter has
-one obstacle for now: two rows with one id are refused.
+as many obstacles as rows with its id, in file order; its rows must be adjacent (an id met
+again after another id is refused, naming both rows), and at most
+:data:`~hexavoid.sim.budget.MAX_OBSTACLES`. Ids are compared as integers ("07" is 7); the
+encounters fly in the order of their first rows, whatever their ids.
 
 The table is read in the main process when the spec is loaded (its SHA-256 goes into the
 manifest) and travels, validated, inside the spec to the workers, which never read the file:
@@ -28,9 +31,10 @@ from pydantic import GetCoreSchemaHandler
 from pydantic_core import core_schema
 
 from hexavoid.errors import UserError, elide
+from hexavoid.sim.budget import MAX_OBSTACLES
 
 __all__ = ["COLUMNS", "OBSTACLE_COLUMNS", "FORMATS", "MAX_ENCOUNTERS", "MAX_TABLE_BYTES",
-           "EncounterTable", "read_encounter_table"]  # fmt: skip
+           "EncounterTable", "read_encounter_table", "table_of_runs"]  # fmt: skip
 
 # the obstacle's columns of store.SCHEMA (tests/test_encounter_tables.py checks the names)
 OBSTACLE_COLUMNS = (
@@ -41,7 +45,7 @@ COLUMNS = ("encounter", *OBSTACLE_COLUMNS)
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}  # by extension, any case
 # Each batch's task carries the whole table (88 B a row): 10^5 rows are 8.8 MB a batch, about
 # 1 % of a one-second batch; MAX_SCENARIOS (10^8) is the generator's, which draws in the worker.
-MAX_ENCOUNTERS = 100_000
+MAX_ENCOUNTERS = 100_000  # rows (obstacles) of a table
 MAX_TABLE_BYTES = 256 * 2**20  # of the file, read whole (hashed and parsed from one read)
 # pyarrow's messages
 _RAGGED = re.compile(r"Row #(\d+): Expected (\d+) columns, got (\d+)")
@@ -52,19 +56,34 @@ _NOT_UTF8 = re.compile(r"In CSV column #(\d+): Row #(\d+): CSV conversion error 
 @dataclass(frozen=True, eq=False)
 class EncounterTable:
     """A validated table: ``ids`` (int64) and ``values`` (float64, one column per
-    :data:`OBSTACLE_COLUMNS`), read-only, in file order; ``sha256`` of the file's bytes."""
+    :data:`OBSTACLE_COLUMNS`), one row per obstacle, read-only, in file order; ``sha256`` of
+    the file's bytes. Its length is the number of encounters (adjacent rows of one id)."""
 
     label: str  # the file as the spec names it, for messages
     sha256: str
     ids: np.ndarray = field(repr=False)
     values: np.ndarray = field(repr=False)
+    starts: np.ndarray = field(init=False, repr=False)  # each encounter's first row, and len
+
+    def __post_init__(self) -> None:
+        new = np.flatnonzero(self.ids[1:] != self.ids[:-1]) + 1
+        starts = np.concatenate(([0], new, [self.ids.shape[0]]))
+        starts.setflags(write=False)
+        object.__setattr__(self, "starts", starts)
+
+    @property
+    def most_obstacles(self) -> int:
+        """The most obstacles (rows) of one encounter."""
+        return int(np.diff(self.starts).max())
 
     def __len__(self) -> int:
-        return int(self.ids.shape[0])
+        return int(self.starts.shape[0] - 1)
 
-    def obstacle(self, index: int) -> dict[str, float]:
-        """Row ``index`` (0-based, file order) as {column: value} of :data:`OBSTACLE_COLUMNS`."""
-        return dict(zip(OBSTACLE_COLUMNS, self.values[index].tolist(), strict=True))
+    def obstacles(self, index: int) -> list[dict[str, float]]:
+        """Encounter ``index`` (0-based, in file order): its rows as {column: value} of
+        :data:`OBSTACLE_COLUMNS`, in file order."""
+        a, b = self.starts[index : index + 2].tolist()
+        return [dict(zip(OBSTACLE_COLUMNS, row, strict=True)) for row in self.values[a:b].tolist()]
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, EncounterTable):
@@ -214,12 +233,20 @@ def _validated(table: pa.Table, label: str, sha256: str) -> EncounterTable:
     if (radius <= 0.0).any():
         row = int(np.argmax(radius <= 0.0))
         raise _fail(label, f"must be > 0, got {float(radius[row])!r}", row, "radius_m")
-    _, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
-    repeats = np.flatnonzero(first[inverse] != np.arange(ids.shape[0]))
-    if repeats.size:
-        row = int(repeats[0])
-        raise _fail(label, f"encounter {int(ids[row])} is also row {int(first[inverse[row]]) + 1}: "
-                           "an encounter has one obstacle (several are not supported yet)", row,
+    starts = np.concatenate(([0], np.flatnonzero(ids[1:] != ids[:-1]) + 1))
+    _, first, inverse = np.unique(ids[starts], return_index=True, return_inverse=True)
+    again = np.flatnonzero(first[inverse] != np.arange(starts.shape[0]))
+    if again.size:  # an id whose rows are not adjacent
+        row, before = int(starts[again[0]]), int(starts[first[inverse[again[0]]]])
+        raise _fail(label, f"encounter {int(ids[row])} is also row {before + 1}, with other "
+                           "encounters between: the rows of an encounter (its obstacles) must "
+                           "be adjacent", row, "encounter")  # fmt: skip
+    sizes = np.diff(np.concatenate((starts, [ids.shape[0]])))
+    if sizes.max() > MAX_OBSTACLES:
+        big = int(np.argmax(sizes > MAX_OBSTACLES))
+        row = int(starts[big]) + MAX_OBSTACLES
+        raise _fail(label, f"encounter {int(ids[row])} has {int(sizes[big])} rows (obstacles), "
+                           f"more than {MAX_OBSTACLES} (the limit of obstacles a run)", row,
                     "encounter")  # fmt: skip
     ids.setflags(write=False)
     values.setflags(write=False)
@@ -231,8 +258,9 @@ def read_encounter_table(path: Path, label: str) -> EncounterTable:
     one-line :class:`UserError` naming the file, and the row and column where one is at fault:
     an unknown extension, a file that is missing, not a regular file, unreadable, too large
     or not of its format; a missing, extra or repeated column; a value that is missing, not a
-    number (an integer for ``encounter``), NaN or infinite; a radius <= 0; a repeated id;
-    no rows, or more than :data:`MAX_ENCOUNTERS`."""
+    number (an integer for ``encounter``), NaN or infinite; a radius <= 0; an id whose rows
+    are not adjacent, or more than :data:`~hexavoid.sim.budget.MAX_OBSTACLES`; no rows, or
+    more than :data:`MAX_ENCOUNTERS`."""
     kind = FORMATS.get(path.suffix.lower())
     if kind is None:
         raise _fail(label, "an encounter table must be a .csv, .parquet or .pq file "
@@ -249,3 +277,21 @@ def read_encounter_table(path: Path, label: str) -> EncounterTable:
         raise _fail(label, f"cannot be read ({err.strerror or err})") from None
     table = (_read_csv if kind == "csv" else _read_parquet)(data, label)
     return _validated(table, label, hashlib.sha256(data).hexdigest())
+
+
+def table_of_runs(runs: pa.Table, algorithm: str | None = None) -> pa.Table:
+    """The encounters of a campaign's ``runs.parquet`` rows (``runs``, as read with
+    pyarrow.dataset) as an encounter table in :data:`COLUMNS`: one row per obstacle, its id
+    the scenario's ``index``, the scenarios in ``index`` order and each one's obstacles in
+    order (its ``obstacles`` list column), from the rows of ``algorithm`` (default: the first
+    algorithm of the rows). Written as CSV or Parquet, it flies the same encounters again."""
+    import pyarrow.compute as pc
+
+    if algorithm is None:
+        algorithm = runs.column("algorithm")[0].as_py()
+    runs = runs.filter(pc.equal(runs.column("algorithm"), algorithm)).sort_by("index")
+    ids = pc.list_parent_indices(runs.column("obstacles"))
+    flat = pc.list_flatten(runs.column("obstacles"))
+    columns = {"encounter": pc.take(runs.column("index"), ids)}
+    columns.update({name: pc.struct_field(flat, name) for name in OBSTACLE_COLUMNS})
+    return pa.table(columns)

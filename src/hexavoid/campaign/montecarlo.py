@@ -11,7 +11,7 @@ stream and counted; in ``"drawn"`` mode the scenario's single draw is kept or ex
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -32,7 +32,8 @@ Vec = tuple[float, float, float]
 @dataclass(frozen=True)
 class Encounter:
     """One drawn obstacle (NED, SI) and how many draws its stream rejected before it; one of
-    an encounter table has no draw parameters (None)."""
+    an encounter table has no draw parameters (None). ``more``: the encounter's further
+    obstacles, each an Encounter of its own (``more`` empty); :attr:`obstacles`: all."""
 
     l_p_m: float | None
     t_go_s: float | None
@@ -46,6 +47,12 @@ class Encounter:
     a_ned: Vec
     rejected_draws: int
     excluded: bool  # only in "drawn" mode: the scenario's one draw was excluded
+    more: tuple[Encounter, ...] = ()
+
+    @property
+    def obstacles(self) -> tuple[Encounter, ...]:
+        """Every obstacle of the encounter, this one first."""
+        return (self, *self.more)
 
 
 def scenario_rng(seed: int, index: int) -> np.random.Generator:
@@ -139,6 +146,12 @@ def _excluded(
 def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
     """The encounter of one scenario, drawn from its stream ``rng`` (see the module doc).
 
+    The first obstacle is drawn as the paper's one; then, from the same stream, the count
+    ``n`` of ``draw.n_obstacles`` (integers, both ends included), then each of the ``n - 1``
+    others as the first, independently (its own impact point), each with the exclusions
+    applied to it alone. With ``count = "drawn"`` each obstacle is drawn once, and the
+    scenario is excluded when one of them is (the count is not drawn when the first is).
+
     Raises ValueError when ``count = "kept"`` and no draw survives in :data:`MAX_DRAWS`, or
     when the spec has no ``[draw]``.
     """
@@ -153,9 +166,27 @@ def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
     # the FoV pyramid of the scenario's LiDAR, unbounded in range: a direction test
     lid = pack_lidar(spec.base.lidar.model_copy(update={"range_m": math.inf}))
     x_fov = _fov_state(math.radians(uav.yaw_deg))
+    first = _draw_kept(rng, d, spec, bounds, start, (hx, hy, hz), x_fov, lid)
+    low, high = d.n_obstacles.low, d.n_obstacles.high
+    if first.excluded or high == 1:  # the paper's encounter: nothing more drawn
+        return first
+    n = int(rng.integers(low, high, endpoint=True))
+    more = tuple(_draw_kept(rng, d, spec, bounds, start, (hx, hy, hz), x_fov, lid)
+                 for _ in range(n - 1))  # fmt: skip
+    if d.count == "drawn" and any(o.excluded for o in more):
+        return replace(first, excluded=True, more=more)
+    return replace(first, more=more)
+
+
+def _draw_kept(
+    rng: np.random.Generator, d: DrawSpec, spec: CampaignSpec,
+    bounds: tuple[np.ndarray, np.ndarray], start: Vec, heading: Vec, x_fov: np.ndarray,
+    lid: np.ndarray,
+) -> Encounter:  # fmt: skip
+    """One obstacle: drawn until one survives the exclusions (``count = "kept"``), or once."""
     tries = 1 if d.count == "drawn" else MAX_DRAWS
     for rejected in range(tries):
-        draw = _draw_once(rng, d, bounds, start, (hx, hy, hz))
+        draw = _draw_once(rng, d, bounds, start, heading)
         if not _excluded(draw, d, spec, x_fov, lid):
             return _encounter(draw, rejected, excluded=False)
     if d.count == "drawn":
@@ -163,13 +194,7 @@ def draw_encounter(rng: np.random.Generator, spec: CampaignSpec) -> Encounter:
     raise ValueError(f"no draw survived the exclusions in {MAX_DRAWS} tries")
 
 
-def table_encounter(spec: CampaignSpec, index: int) -> Encounter:
-    """Row ``index`` (0-based, file order) of the spec's encounter table: never excluded, no
-    draw parameters. Raises ValueError when the spec has no table loaded."""
-    table = spec.encounters.table if spec.encounters is not None else None
-    if table is None:
-        raise ValueError("the spec's encounter table is not loaded")
-    o = table.obstacle(index)
+def _table_obstacle(o: dict[str, float]) -> Encounter:
     return Encounter(
         l_p_m=None, t_go_s=None, v_o_mps=None, a_o_mps2=None, theta_p_rad=None,
         varphi_p_rad=None, radius_m=o["radius_m"],
@@ -180,6 +205,17 @@ def table_encounter(spec: CampaignSpec, index: int) -> Encounter:
     )  # fmt: skip
 
 
+def table_encounter(spec: CampaignSpec, index: int) -> Encounter:
+    """Encounter ``index`` (0-based, file order) of the spec's encounter table, its rows its
+    obstacles: never excluded, no draw parameters. Raises ValueError when the spec has no
+    table loaded."""
+    table = spec.encounters.table if spec.encounters is not None else None
+    if table is None:
+        raise ValueError("the spec's encounter table is not loaded")
+    first, *more = (_table_obstacle(o) for o in table.obstacles(index))
+    return replace(first, more=tuple(more))
+
+
 def scenario_encounter(spec: CampaignSpec, seed: int, index: int) -> Encounter:
     """The encounter of scenario ``index``: the table's ``index``-th row, or drawn from the
     scenario's stream (``seed`` draws nothing for a table)."""
@@ -188,17 +224,19 @@ def scenario_encounter(spec: CampaignSpec, seed: int, index: int) -> Encounter:
     return draw_encounter(scenario_rng(seed, index), spec)
 
 
+def _config(o: Encounter) -> ObstacleConfig:
+    return ObstacleConfig(radius_m=o.radius_m, position_ned_m=o.r0_ned, velocity_ned_mps=o.v0_ned,
+                          acceleration_ned_mps2=o.a_ned)  # fmt: skip
+
+
 def encounter_scenario(spec: CampaignSpec, index: int, enc: Encounter, algo: str) -> Scenario:
-    """The base scenario with the drawn obstacle, flown by ``algo``."""
+    """The base scenario with the encounter's obstacles, flown by ``algo``."""
     base = spec.base
-    obstacle = ObstacleConfig(
-        radius_m=enc.radius_m, position_ned_m=enc.r0_ned, velocity_ned_mps=enc.v0_ned,
-        acceleration_ned_mps2=enc.a_ned,
-    )  # fmt: skip
+    obstacles = [_config(o) for o in enc.obstacles]
     return base.model_copy(
         update={
             "name": f"{spec.name}-{index:06d}",
-            "obstacles": [obstacle],
+            "obstacles": obstacles,
             "guidance": base.guidance.model_copy(update={"algorithm": algo}),
         }
     )

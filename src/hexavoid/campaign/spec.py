@@ -27,7 +27,7 @@ from hexavoid.campaign.encounters import MAX_ENCOUNTERS, EncounterTable, read_en
 from hexavoid.errors import elide
 from hexavoid.guidance.options import AlgorithmName
 from hexavoid.guidance.registry import PROPOSED
-from hexavoid.sim.budget import check_drawn_obstacle
+from hexavoid.sim.budget import MAX_OBSTACLES, check_drawn_obstacle
 from hexavoid.sim.scenario import (
     DEFAULT_POINT_SPACING_M,
     Scenario,
@@ -44,8 +44,8 @@ from hexavoid.validation import (
     whole_steps,
 )
 
-__all__ = ["Uniform", "DrawSpec", "EncountersSpec", "CampaignSpec", "load_campaign_spec",
-           "CAMPAIGN_BUILTINS", "MAX_SCENARIOS", "MAX_SEED"]  # fmt: skip
+__all__ = ["Uniform", "IntRange", "DrawSpec", "EncountersSpec", "CampaignSpec",
+           "load_campaign_spec", "CAMPAIGN_BUILTINS", "MAX_SCENARIOS", "MAX_SEED"]  # fmt: skip
 
 CAMPAIGN_BUILTINS = ("sim3",)
 MAX_SCENARIOS = 10**8  # n_scenarios (the paper's: 500)
@@ -64,6 +64,22 @@ class Uniform(Model):
         if self.high < self.low:
             raise ValueError(f"high ({self.high}) must be >= low ({self.low})")
         return self
+
+
+class IntRange(Model):
+    """A uniform distribution on the integers ``low`` to ``high``, both included."""
+
+    low: int
+    high: int
+
+    @model_validator(mode="after")
+    def _ordered(self) -> IntRange:
+        if self.high < self.low:
+            raise ValueError(f"high ({self.high}) must be >= low ({self.low})")
+        return self
+
+
+_ONE_OBSTACLE = IntRange(low=1, high=1)
 
 
 class DrawSpec(Model):
@@ -86,6 +102,27 @@ class DrawSpec(Model):
     # OPEN-POINTS 22, "500 scenarios": "kept" = N scenarios survive the exclusions (rejected
     # draws are redrawn and counted); "drawn" = N draws, the excluded ones are not simulated.
     count: Literal["kept", "drawn"] = "kept"
+    # obstacles an encounter (issue 16), each drawn as above with its own impact point, the
+    # count drawn after the first obstacle: {1, 1} draws the paper's encounters exactly
+    n_obstacles: IntRange = _ONE_OBSTACLE
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """``n_obstacles`` only when not 1: the manifests of one obstacle stay as they were."""
+        data: dict[str, Any] = handler(self)
+        if self.n_obstacles == _ONE_OBSTACLE:
+            data.pop("n_obstacles", None)
+        return data
+
+    @model_validator(mode="after")
+    def _counted(self) -> DrawSpec:
+        n = self.n_obstacles
+        if n.low < 1:
+            raise ValueError(f"n_obstacles.low must be >= 1, got {n.low}")
+        if n.high > MAX_OBSTACLES:
+            raise ValueError(f"n_obstacles.high: {n.high} is more than {MAX_OBSTACLES} (the "
+                             "limit of obstacles a run: hexavoid.sim.budget)")  # fmt: skip
+        return self
 
     @model_validator(mode="after")
     def _positive(self) -> DrawSpec:
@@ -212,8 +249,9 @@ class CampaignSpec(Model):
                     "generator (eqs 26-29) puts the impact point on the path; fly a hovering "
                     "UAV with an [encounters] table"
                 )
-            # the drawn obstacle has the default point spacing
-            check_drawn_obstacle(self.base, self.draw.radius_m.high, DEFAULT_POINT_SPACING_M)
+            # the drawn obstacles have the default point spacing
+            check_drawn_obstacle(self.base, self.draw.radius_m.high, DEFAULT_POINT_SPACING_M,
+                                 count=self.draw.n_obstacles.high)  # fmt: skip
         elif self.encounters is None:
             raise ValueError("draw: give [draw] (the paper's generator) or [encounters]")
         else:
@@ -224,12 +262,14 @@ class CampaignSpec(Model):
         if self.n_scenarios > enc.n_encounters:
             raise ValueError(f"n_scenarios: {self.n_scenarios} is more than the "
                              f"{enc.n_encounters} encounters of {elide(enc.file)}")  # fmt: skip
-        if enc.table is not None:  # the largest obstacle, at the default point spacing
+        if enc.table is not None:  # the largest obstacle, at the default point spacing, as
+            # many times as the most obstacles an encounter has (a bound on every encounter)
             row = int(enc.table.values[:, 0].argmax())
             check_drawn_obstacle(self.base, float(enc.table.values[row, 0]),
                                  DEFAULT_POINT_SPACING_M,
                                  field=f"{enc.table.label} row {row + 1}, column radius_m",
-                                 remedy="use smaller radii")  # fmt: skip
+                                 remedy="use smaller radii",
+                                 count=enc.table.most_obstacles)  # fmt: skip
 
     @property
     def flown(self) -> list[str]:

@@ -40,10 +40,21 @@ from hexavoid.outdir import folder_kind, refuse_links, writer_id
 from hexavoid.sim.output import write_json
 from hexavoid.validation import format_validation_error
 
-__all__ = ["SCHEMA", "CampaignStore", "FIGURES", "SET_ASIDE"]
+__all__ = ["SCHEMA", "OBSTACLE", "CampaignStore", "FIGURES", "SET_ASIDE"]
 
 _F, _I, _B, _S = pa.float64(), pa.int64(), pa.bool_(), pa.string()
-# One row per (scenario index, algorithm): the draw, the run's outcome, its timing.
+# Each obstacle of an encounter: the encounter table's columns (campaign.encounters), and
+# the run's outcome against it alone (sim.result.SimResult.obstacles; null when not flown).
+OBSTACLE = pa.struct(
+    [(name, _F) for name in (
+        "radius_m", "obs_x0_ned_m", "obs_y0_ned_m", "obs_z0_ned_m", "obs_vx0_ned_mps",
+        "obs_vy0_ned_mps", "obs_vz0_ned_mps", "obs_ax_ned_mps2", "obs_ay_ned_mps2",
+        "obs_az_ned_mps2", "min_separation_m", "min_separation_time_s", "first_detection_time_s",
+    )]
+)  # fmt: skip
+# One row per (scenario index, algorithm): the draw, the run's outcome, its timing. The draw
+# and obs_* columns are the first obstacle's; ``obstacles`` lists every one (the first too);
+# ``rejected_draws`` counts the draws rejected for all of them.
 SCHEMA = pa.schema(
     [
         ("index", _I), ("algorithm", _S), ("excluded", _B), ("rejected_draws", _I),
@@ -52,6 +63,7 @@ SCHEMA = pa.schema(
         ("obs_x0_ned_m", _F), ("obs_y0_ned_m", _F), ("obs_z0_ned_m", _F),
         ("obs_vx0_ned_mps", _F), ("obs_vy0_ned_mps", _F), ("obs_vz0_ned_mps", _F),
         ("obs_ax_ned_mps2", _F), ("obs_ay_ned_mps2", _F), ("obs_az_ned_mps2", _F),
+        ("n_obstacles", _I), ("obstacles", pa.list_(OBSTACLE)),
         ("min_separation_m", _F), ("min_separation_time_s", _F), ("collided", _B),
         ("margin_violated", _B), ("exit_status", _S), ("first_detection_time_s", _F),
         ("goal_reached_time_s", _F), ("max_speed_mps", _F), ("duration_s", _F),

@@ -23,7 +23,7 @@ __all__ = ["wilson_interval", "mcnemar_p", "summarise", "SUMMARY_COLUMNS"]
 SUMMARY_COLUMNS = [
     "excluded", "rejected_draws", "collided", "margin_violated", "min_separation_m",
     "exit_status", "goal_reached_time_s", "error", "wall_time_s", "bound_min_separation_m",
-    "bound_slack_s",
+    "bound_slack_s", "n_obstacles",
 ]  # fmt: skip
 SLACK_AVOIDABLE_S = 1.0  # an encounter whose bound has this much slack should never collide
 _Z95 = 1.959963984540054  # scipy.stats.norm.ppf(0.975)
@@ -76,6 +76,7 @@ def _columns(sub: pa.Table) -> dict[str, np.ndarray]:
         "index": filled("index", -1), "excluded": filled("excluded", False),
         "failed": pc.is_valid(sub.column("error")).to_numpy(zero_copy_only=False),
         "rejected_draws": filled("rejected_draws", 0), "collided": filled("collided", False),
+        "n_obstacles": filled("n_obstacles", 1),
         "margin_violated": filled("margin_violated", False),
         "min_separation_m": filled("min_separation_m", math.nan),
         "goal_reached": pc.is_valid(sub.column("goal_reached_time_s")).to_numpy(
@@ -203,7 +204,9 @@ def summarise(
         for name in names:
             per[name].update(_against_bound(cols[name]))
     primary = per[names[0]]
-    n_draws = primary["n_scenarios"] + primary["n_rejected_draws"]
+    kept = cols[names[0]]["n_obstacles"][~cols[names[0]]["excluded"]]
+    n_kept = int(kept.sum())  # obstacles drawn and kept: each draw is one obstacle's
+    n_draws = n_kept + primary["n_rejected_draws"]
     return {
         "campaign": spec.name,
         "seed": seed,
@@ -211,7 +214,9 @@ def summarise(
         "count": spec.draw.count if spec.draw else None,  # None: an encounter table's
         "fov_exclusion": spec.draw.fov_exclusion if spec.draw else None,
         **({} if spec.encounters is None else {"encounters": spec.encounters.model_dump()}),
-        "acceptance_rate": _rate(primary["n_scenarios"], n_draws),
+        "acceptance_rate": _rate(n_kept, n_draws),
+        "n_obstacles": {"min": int(kept.min()), "max": int(kept.max()),
+                        "mean": round(float(kept.mean()), 6)} if kept.size else None,
         "primary_algorithm": names[0],
         "profile": spec.base.guidance.profile,
         "safety_margin_m": spec.base.guidance.safety_margin_m,

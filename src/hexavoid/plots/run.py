@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -86,7 +87,10 @@ def _trajectory(result: SimResult) -> Figure:
     goal = ned_to_map(result.goal_ned_m)
     fig, axes = trajectory_figure()
     scene = [uav, goal]
-    if has_obstacle(tr):
+    obstacles = getattr(tr, "obstacles", [])
+    if len(obstacles) > 1:
+        box = _draw_obstacles(axes, result, uav, scene)
+    elif has_obstacle(tr):
         obs = map_of(tr, "obs_")
         radius_m = float(result.obstacle_radius_m or 0.0)
         i_min = index_at(t_s, s["min_separation_time_s"])
@@ -139,6 +143,33 @@ def _trajectory(result: SimResult) -> Figure:
     apply_view(axes, box)
     fig.suptitle(_title(result, "trajectories"))
     return fig
+
+
+def _draw_obstacles(axes: Any, result: SimResult, uav: np.ndarray, scene: list) -> tuple:
+    """Every obstacle's track, and its sphere at its own closest approach (numbered in the
+    scenario's order); the UAV where the least separation over all is. Returns the box."""
+    tr, s = result.trace, result.summary
+    t_s = tr["t_s"]
+    tracks, closest = [], []
+    for i, (ob, own) in enumerate(zip(tr.obstacles, result.obstacles, strict=True)):
+        track = ned_to_map(ob.position_rows(t_s).T)
+        k = index_at(t_s, own["min_separation_time_s"]) if own["min_separation_m"] is not None \
+            else 0  # fmt: skip
+        tracks.append(track)
+        closest.append((i, k, own))
+        scene += [track[k] - ob.radius_m, track[k] + ob.radius_m]
+    box = view_box(scene)
+    for i, track in enumerate(tracks):
+        draw_obstacle_track(axes, track, box, "obstacle centres" if i == 0 else "_nolegend_")
+    for (i, k, own), track, ob in zip(closest, tracks, tr.obstacles, strict=True):
+        sep = "" if own["min_separation_m"] is None else f", {own['min_separation_m']:.2f} m"
+        draw_obstacle(axes, track[k], ob.radius_m, OBSTACLE_COLOR,
+                      f"obstacle {i} at its min. separation ({t_s[k]:.2f} s{sep})")  # fmt: skip
+    if s["min_separation_time_s"] is not None:
+        i_min = index_at(t_s, s["min_separation_time_s"])
+        draw_points(axes, uav[i_min], marker="X", color=UAV_COLOR,
+                    label=f"UAV at min. separation ({s['min_separation_m']:.2f} m)")  # fmt: skip
+    return box
 
 
 def _lines(ax: Axes, t_s: np.ndarray, series: dict[str, np.ndarray], unit: str) -> None:

@@ -137,10 +137,11 @@ def draw_points(axes: TrajectoryAxes, xyz_map: np.ndarray, **style: Any) -> None
     draw_path(axes, pts, **{"linestyle": "none", "markersize": 9, **style})
 
 
-def draw_obstacle_track(axes: TrajectoryAxes, obs_map: np.ndarray, box: tuple) -> None:
+def draw_obstacle_track(axes: TrajectoryAxes, obs_map: np.ndarray, box: tuple,
+                        label: str = "obstacle centre") -> None:  # fmt: skip
     """The obstacle centre's path, dashed, clipped to the scene ``box`` of :func:`view_box`."""
     draw_path(axes, clip_to_box(obs_map, box), color=OBSTACLE_COLOR, linestyle="--",
-              linewidth=1.2, label="obstacle centre")  # fmt: skip
+              linewidth=1.2, label=label)  # fmt: skip
 
 
 def draw_start_and_goal(axes: TrajectoryAxes, start_map: np.ndarray, goal_map: np.ndarray) -> None:

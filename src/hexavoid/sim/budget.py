@@ -28,17 +28,28 @@ __all__ = [
     "MAX_STEPS",
     "MAX_SURFACE_POINTS",
     "MAX_RUN_BYTES",
+    "MAX_OBSTACLES",
+    "BYTES_PER_OBSTACLE_FRAME",
     "BYTES_PER_STEP",
     "BYTES_PER_FRAME",
     "BYTES_PER_POINT",
     "run_bytes",
     "check_scenario",
     "check_drawn_obstacle",
+    "check_obstacle_count",
 ]
 
 MAX_STEPS = 5_000_000  # controller steps of one run: 13.9 h at 100 Hz (the paper's: 2 500)
-MAX_SURFACE_POINTS = 2_000_000  # per obstacle (the paper's, 0.1 m apart: 1 257 to 11 310)
+MAX_SURFACE_POINTS = 2_000_000  # per obstacle (the paper's, 0.1 m apart: 1 257 to 11 310),
+# and in all: the frame's scratch space (the LiDAR's buffer, the farthest pair's) holds every
+# point of every obstacle, so several obstacles may cost a frame what one largest one may
 MAX_RUN_BYTES = 4 * 2**30  # allocated by one run (the paper's: at most 4 MB)
+# Obstacles of one run (a scenario's [[obstacles]], one encounter's rows of a table, a
+# generator's draw.n_obstacles.high). Each costs every frame a culling test in the LiDAR and
+# every step of the avoidability bound's ~26 escape flights a distance (campaign.bound), and
+# gives summary.json an entry and the trajectory figure a track: at 64 the bound's distances
+# cost about what its flights do, and the figure is still readable (the paper's: 1).
+MAX_OBSTACLES = 64
 
 # states 96, wrenches 32 and NED velocities 24 (sim.inputs.loop_inputs), the trace's 51
 # columns 408 (sim.trace, all read when the trace is written), the summary's scan 8, and
@@ -52,12 +63,17 @@ BYTES_PER_FRAME = 220
 # the farthest pair's 48 a point and 76 a cell at 2 points a cell
 # (perception.farthest_pair.farthest_pair_work)
 BYTES_PER_POINT = 210
+# each obstacle beyond the first (BYTES_PER_FRAME counts one): its centres and velocities 48
+# (sim.inputs.build_world) and its count of returned points 8 (the loop's ``visible``)
+BYTES_PER_OBSTACLE_FRAME = 56
 
 
-def run_bytes(steps: int, frames: int, points: float) -> float:
-    """Bytes a run of ``steps`` controller steps, ``frames`` LiDAR frames and ``points``
-    surface points in all allocates (the interpreter and its imports aside)."""
-    return float(BYTES_PER_STEP * steps + BYTES_PER_FRAME * frames) + BYTES_PER_POINT * points
+def run_bytes(steps: int, frames: int, points: float, obstacles: int = 1) -> float:
+    """Bytes a run of ``steps`` controller steps, ``frames`` LiDAR frames, ``obstacles``
+    obstacles and ``points`` surface points in all allocates (the interpreter and its imports
+    aside)."""
+    per_frame = BYTES_PER_FRAME + BYTES_PER_OBSTACLE_FRAME * max(0, obstacles - 1)
+    return float(BYTES_PER_STEP * steps + per_frame * frames) + BYTES_PER_POINT * points
 
 
 def _count(n: float) -> str:
@@ -98,7 +114,12 @@ def _check(sc: Scenario, obstacles: list[tuple[str, str, float]], prefix: str,
             raise ValueError(f"{field}: {what} gives {_count(points)} surface points (limit "
                              f"{MAX_SURFACE_POINTS}); {remedy}")  # fmt: skip
     points = sum(p for _, _, p in obstacles)
-    need = run_bytes(steps, frames, points)
+    if points > MAX_SURFACE_POINTS:  # several obstacles, each within the limit
+        field, what, most = max(obstacles, key=lambda o: o[2])
+        raise ValueError(f"{field}: {what} gives {_count(most)} surface points, and the "
+                         f"{len(obstacles)} obstacles {_count(points)} in all (limit "
+                         f"{MAX_SURFACE_POINTS}); {remedy}")  # fmt: skip
+    need = run_bytes(steps, frames, points, len(obstacles))
     if need > MAX_RUN_BYTES:
         they = f"they need about {need / 2**30:.1f} GiB (limit {MAX_RUN_BYTES // 2**30} GiB)"
         if need - BYTES_PER_POINT * points >= BYTES_PER_POINT * points:
@@ -109,9 +130,17 @@ def _check(sc: Scenario, obstacles: list[tuple[str, str, float]], prefix: str,
                          f"steps {they}")  # fmt: skip
 
 
+def check_obstacle_count(n: int, field: str, what: str = "obstacles") -> None:
+    """ValueError naming ``field`` when ``n`` obstacles are more than :data:`MAX_OBSTACLES`."""
+    if n > MAX_OBSTACLES:
+        raise ValueError(f"{field}: {_count(n)} {what} (limit {MAX_OBSTACLES} a run)")
+
+
 def check_scenario(sc: Scenario, default_spacing_m: float) -> None:
-    """ValueError naming the field when ``sc`` is beyond a limit: an obstacle's
-    ``point_spacing_m`` when it is below ``default_spacing_m``, else its ``radius_m``."""
+    """ValueError naming the field when ``sc`` is beyond a limit: more than
+    :data:`MAX_OBSTACLES` obstacles; an obstacle's ``point_spacing_m`` when it is below
+    ``default_spacing_m``, else its ``radius_m``."""
+    check_obstacle_count(len(sc.obstacles), "obstacles")
     obstacles = []
     for i, o in enumerate(sc.obstacles):
         r, s = o.radius_m, o.point_spacing_m
@@ -125,12 +154,12 @@ def check_scenario(sc: Scenario, default_spacing_m: float) -> None:
 
 def check_drawn_obstacle(
     base: Scenario, radius_m: float, spacing_m: float, field: str = "draw.radius_m.high",
-    remedy: str = "use a smaller draw.radius_m.high",
+    remedy: str = "use a smaller draw.radius_m.high", count: int = 1,
 ) -> None:  # fmt: skip
-    """ValueError naming the field when a campaign's run of ``base`` with a drawn
-    obstacle of radius up to ``radius_m`` (``field``: ``draw.radius_m.high``, or an
-    encounter table's largest radius), its surface points ``spacing_m`` apart, is beyond a
+    """ValueError naming the field when a campaign's run of ``base`` with ``count`` drawn
+    obstacles of radius up to ``radius_m`` (``field``: ``draw.radius_m.high``, or an
+    encounter table's largest radius), their surface points ``spacing_m`` apart, is beyond a
     limit."""
     what = f"{radius_m:g} m at the drawn obstacle's point spacing of {spacing_m:g} m"
     points = surface_point_count(radius_m, spacing_m)
-    _check(base, [(field, what, points)], "base.", remedy)
+    _check(base, [(field, what, points)] * count, "base.", remedy)

@@ -38,15 +38,18 @@ __all__ = ["sense", "perceive", "observe", "track_frame", "decide_builtin", "dec
 
 @njit
 def sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
-          lid: np.ndarray, buf: tuple) -> np.ndarray:  # fmt: skip
+          lid: np.ndarray, buf: tuple, counts: np.ndarray) -> np.ndarray:  # fmt: skip
     """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf[0]`` (``buf`` of
-    :func:`~hexavoid.sim.inputs.frame_work`); spheres out of reach are skipped."""
+    :func:`~hexavoid.sim.inputs.frame_work`); spheres out of reach are skipped. ``counts``
+    (obstacles,) gets how many of them are each obstacle's (the truth, never perceived)."""
     points, inside = buf
     total = 0
     for i in range(radii.shape[0]):
+        n = 0
         if could_see_sphere(centres[i, f], radii[i], x, lid):
-            total += visible_points_into(surfaces[i], centres[i, f], x, lid, points[total:],
-                                         inside)  # fmt: skip
+            n = visible_points_into(surfaces[i], centres[i, f], x, lid, points[total:], inside)
+        counts[i] = n
+        total += n
     return points[:total]
 
 
@@ -83,25 +86,27 @@ def _same_state(x: np.ndarray, states: np.ndarray, k: int) -> bool:
 def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
     """Whether ``sighted`` (a :class:`~hexavoid.sim.inputs.Sighting`'s frames) started frame
     ``f`` (first step ``k0``) in the state ``x``, and so saw what this run sees in it."""
-    states, _, n_frames = sighted
+    states, _, _, n_frames = sighted
     return f < n_frames and _same_state(x, states, k0)
 
 
 @njit
 def observe(
     x: np.ndarray, f: int, k0: int, sighted: tuple, surfaces: tuple, centres: np.ndarray,
-    radii: np.ndarray, lid: np.ndarray, enclose: int, work: tuple,
+    radii: np.ndarray, lid: np.ndarray, enclose: int, work: tuple, visible: np.ndarray,
 ) -> tuple[int, bool, np.ndarray, float]:  # fmt: skip
     """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: ``(n_points,
     seen, centre [m, NED], radius [m])``, copied from ``sighted`` when it started the frame in
-    the same state, else sensed and perceived."""
+    the same state, else sensed and perceived. Row ``f`` of ``visible`` (frames, obstacles)
+    gets each obstacle's count of returned points, copied or sensed too."""
     if _seen_before(sighted, f, k0, x):
         saw = sighted[1][f]
+        copy_into(visible[f], sighted[2][f])
         n_seen = int(saw[FRAME_N_VISIBLE])
         if n_seen > 0:
             return n_seen, True, saw[FRAME_MEAS : FRAME_MEAS + 3].copy(), saw[FRAME_MEAS_R]
         return n_seen, False, np.zeros(3), 0.0
-    pts = sense(x, f, surfaces, centres, radii, lid, work[0])
+    pts = sense(x, f, surfaces, centres, radii, lid, work[0], visible[f])
     seen, centre, radius = perceive(pts, enclose, work[1])
     return pts.shape[0], seen, centre, radius
 

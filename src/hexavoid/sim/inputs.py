@@ -152,6 +152,7 @@ class LoopInputs(NamedTuple):
     wrenches: np.ndarray
     velocities_ned: np.ndarray
     frames: np.ndarray
+    visible: np.ndarray  # output (frames, obstacles): each obstacle's points seen; NaN until then
     work: tuple
 
 
@@ -180,9 +181,15 @@ class Sighting(NamedTuple):
     algorithm on the same encounter sees the same in every frame it starts in the same state
     (:func:`~hexavoid.sim.loop.simulate_sighted`)."""
 
-    flight: tuple  # the ``sighted`` argument of run_frames: (states, frames, n_frames)
+    flight: tuple  # (states, frames, n_frames) of the run
     world: World
     depends_on: tuple  # the obstacles, the LiDAR, the bounding and the frame times
+    visible: np.ndarray  # (frames, obstacles): each obstacle's points returned in each frame
+
+    def sighted(self) -> tuple:
+        """The ``sighted`` argument of run_frames: (states, frames, visible, n_frames)."""
+        states, frames, n_frames = self.flight
+        return states, frames, self.visible, n_frames
 
 
 def _sighting_dependencies(sc: Scenario) -> tuple:
@@ -199,12 +206,13 @@ def sighting_key(sc: Scenario) -> tuple:
 def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> Sighting:
     """The frames that ``run_frames`` flew into ``inputs`` (``k_end`` steps), as a sighting."""
     n_frames = -(-k_end // inputs.spf)  # the frame a run stopped in was sensed too
-    return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc))
+    return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc),
+                    inputs.visible)  # fmt: skip
 
 
 _NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
                np.empty((0, FRAME_COLUMNS)), 0)  # fmt: skip
-_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0)
+_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), np.empty((0, 0)), 0)
 
 
 def flight_params(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -222,7 +230,7 @@ def loop_inputs(
     flew it), ``sighting``'s frames (ValueError when it saw other obstacles, with another
     LiDAR or measured by another model: :func:`enclose_code`), and the output arrays: the
     frames filled with NaN, the states, wrenches and NED velocities left for ``run_frames``
-    to write each step it records."""
+    to write each step it records, and ``visible`` (frames, obstacles) filled with NaN."""
     gp = sc.guidance
     dt, spf, n_total = sc.controller.dt_s, sc.steps_per_frame, sc.n_steps
     n_frames = n_total // spf
@@ -247,7 +255,8 @@ def loop_inputs(
         kernel_state(gp),
         (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
-        _NO_SIGHTING if sighting is None else sighting.flight,
+        _NO_SIGHTING if sighting is None else sighting.sighted(),
         np.empty((n_total, N_STATE)), np.empty((n_total, 4)), np.empty((n_total, 3)),
-        np.full((n_frames, FRAME_COLUMNS), np.nan), world.work,
+        np.full((n_frames, FRAME_COLUMNS), np.nan),
+        np.full((n_frames, world.radii.shape[0]), np.nan), world.work,
     )  # fmt: skip

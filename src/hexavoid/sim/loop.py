@@ -65,7 +65,7 @@ def run_frames(
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
     track: tuple, guidance: tuple, kernel: tuple, stop: tuple, nominal: tuple, sighted: tuple,
     states: np.ndarray, wrenches: np.ndarray, velocities_ned: np.ndarray, frames: np.ndarray,
-    work: tuple,
+    visible: np.ndarray, work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
@@ -77,7 +77,9 @@ def run_frames(
     ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
     ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
     (n_frames 0: none);
-    ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`.
+    ``sighted`` = (states, frames, visible, n_frames) of a
+    :class:`~hexavoid.sim.inputs.Sighting`; ``visible`` (frames, obstacles) gets each
+    obstacle's count of returned points in each frame sensed or copied.
     """
     goal, d_sm = guidance[2], guidance[3]
     for f in range(frames.shape[0]):
@@ -85,7 +87,7 @@ def run_frames(
         t_s = k0 * dt
         v_ned = velocity_ned(x)
         n_seen, seen, centre, radius = observe(x, f, k0, sighted, surfaces, centres, radii, lid,
-                                               enclose, work)  # fmt: skip
+                                               enclose, work, visible)  # fmt: skip
         if guidance[0] == A_KERNEL:
             track_frame(seen, centre, radius, track)
             mode, r_cmd, psi_cmd, valid = decide_kernel(seen, centre, radius, x, v_ned, t_s,
@@ -167,10 +169,10 @@ def result_of(
     """The result of the first ``k_end`` steps that :func:`run_frames` recorded into
     ``inputs`` for ``sc`` in ``world``, by ``algorithm`` (default: ``sc``'s)."""
     gp = sc.guidance
-    # the obstacle's columns are those of the first obstacle
-    trace = Trace(world.obstacles[0] if world.obstacles else None, inputs.states[:k_end],
-                  inputs.wrenches[:k_end], inputs.velocities_ned[:k_end], inputs.frames,
-                  inputs.spf, inputs.dt)  # fmt: skip
+    # the obstacle's columns are those of the first obstacle, the separation the least of all
+    trace = Trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
+                  inputs.velocities_ned[:k_end], inputs.frames, inputs.spf, inputs.dt,
+                  inputs.visible)  # fmt: skip
     return SimResult(
         scenario_name=sc.name, algorithm=algorithm or gp.algorithm, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,

@@ -58,5 +58,5 @@ def write_trace(path: Path, result: SimResult) -> None:
 
 def write_run(result: SimResult, out: Path) -> None:
     """``out/summary.json`` and ``out/trace.parquet`` of one run."""
-    write_json(out / "summary.json", result.summary)
+    write_json(out / "summary.json", result.summary_file())
     write_trace(out / "trace.parquet", result)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -111,6 +112,39 @@ class SimResult:
 
     def __post_init__(self) -> None:
         self.summary = self._summarise()
+
+    @cached_property
+    def obstacles(self) -> list[dict[str, Any]]:
+        """Per obstacle, in the scenario's order: ``min_separation_m`` and
+        ``min_separation_time_s`` (its own surface; None when every state is NaN) and
+        ``first_detection_time_s`` (the first frame in which the LiDAR returned one of its
+        points; None: never). The truth, computed after the run from the states and the
+        obstacles' motion; ``summary.json`` holds it as ``obstacles`` (:meth:`summary_file`),
+        the top-level fields being over all of them. Empty for a trace that is not a
+        :class:`~hexavoid.sim.trace.Trace`."""
+        tr = self.trace
+        obstacles = getattr(tr, "obstacles", None)
+        if not obstacles:
+            return []
+        t = tr["t_s"]
+        spf, n = tr.steps_per_frame, t.size
+        sensed = tr.visible[: -(-n // spf)]  # the frames flown, the one a stop rule ended in too
+        out = []
+        for i in range(len(obstacles)):
+            sep = tr["separation_m"] if len(obstacles) == 1 else tr.separation_of(i)
+            i_min, i_seen, _, _ = _scan(sep, np.zeros(n), np.zeros(n), np.zeros(n))
+            seen = np.flatnonzero(sensed[:, i] > 0)
+            out.append({
+                "min_separation_m": round(float(sep[i_min]), 6) if i_min >= 0 else None,
+                "min_separation_time_s": round(float(t[i_min]), 6) if i_min >= 0 else None,
+                "first_detection_time_s": round(float(t[seen[0] * spf]), 6) if seen.size
+                else None,
+            })  # fmt: skip
+        return out
+
+    def summary_file(self) -> dict[str, Any]:
+        """What ``summary.json`` holds: :attr:`summary` and, per obstacle, :attr:`obstacles`."""
+        return {**self.summary, "obstacles": self.obstacles}
 
     def to_arrow(self) -> pa.Table:
         """The 100 Hz trace as a pyarrow table, one column per :data:`TRACE_COLUMNS` entry in

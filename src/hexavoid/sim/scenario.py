@@ -13,12 +13,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from hexavoid.errors import UserError, elide
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
-from hexavoid.sim.budget import check_scenario
+from hexavoid.sim.budget import check_obstacle_count, check_scenario
 from hexavoid.validation import (
     Model,
     Name,
@@ -70,12 +70,20 @@ class Scenario(Model):
     name: Name = "scenario"
     duration_s: PositiveFloat
     uav: UavConfig = UavConfig()
-    obstacles: list[ObstacleConfig] = Field(default_factory=list, max_length=1)
+    # any number up to budget.MAX_OBSTACLES; the trace's obs_* columns are the first one's
+    obstacles: list[ObstacleConfig] = Field(default_factory=list)
     vehicle: VehicleParams = VehicleParams()
     controller: ControllerParams = ControllerParams()
     lidar: LidarParams = LidarParams()
     estimator: EstimatorParams = EstimatorParams()
     guidance: GuidanceParams = GuidanceParams()
+
+    @field_validator("obstacles", mode="before")
+    @classmethod
+    def _not_too_many(cls, value: Any) -> Any:
+        if isinstance(value, list):  # before each is validated: a huge count is refused fast
+            check_obstacle_count(len(value), "obstacles")
+        return value
 
     @model_validator(mode="after")
     def _rates_nest(self) -> Scenario:

@@ -112,7 +112,7 @@ class Stepper:
         if self._seen is None:
             a, f = self._in, self._f
             self._seen = observe(self._x, f, f * a.spf, a.sighted, a.surfaces, a.centres,
-                                 a.radii, a.lid, a.enclose, a.work)  # fmt: skip
+                                 a.radii, a.lid, a.enclose, a.work, a.visible)  # fmt: skip
             _, seen, centre, radius = self._seen
             track_frame(seen, centre, radius, a.track)
         return self._seen

@@ -42,16 +42,38 @@ _OBSTACLE = {  # the obstacle's position, velocity and acceleration by axis
 class Trace(Mapping[str, np.ndarray]):
     """The columns :data:`TRACE_COLUMNS` of a run, one row per 100 Hz step of ``states``: a
     read-only mapping whose columns are computed when first read, then kept. The obstacle's
-    are those of ``obstacle`` (NaN with none), and the separation is the distance from the
-    UAV to its surface, 0 at contact."""
+    columns (``obs_*``) are those of the first of ``obstacles`` (NaN with none), one body
+    throughout (the nearest would jump from one body to another); the separation is the
+    least distance from the UAV to any obstacle's surface, 0 at contact
+    (:meth:`separation_of`: one obstacle's).
+    ``visible`` (frames, obstacles): each obstacle's count of returned points in each frame
+    (the loop's; NaN where not sensed)."""
 
-    def __init__(self, obstacle: Obstacle | None, states: np.ndarray, wrenches: np.ndarray,
+    def __init__(self, obstacles: list[Obstacle], states: np.ndarray, wrenches: np.ndarray,
                  velocities_ned: np.ndarray, frames: np.ndarray, steps_per_frame: int,
-                 dt_s: float) -> None:  # fmt: skip
-        self._obstacle, self._states, self._wrenches = obstacle, states, wrenches
+                 dt_s: float, visible: np.ndarray | None = None) -> None:  # fmt: skip
+        self.obstacles = list(obstacles)
+        self._obstacle = self.obstacles[0] if self.obstacles else None
+        self._states, self._wrenches = states, wrenches
         self._velocities_ned, self._frames = velocities_ned, frames
-        self._spf, self._dt_s = steps_per_frame, dt_s
+        self.steps_per_frame, self._spf, self._dt_s = steps_per_frame, steps_per_frame, dt_s
+        n_frames = frames.shape[0]
+        self.visible = np.full((n_frames, len(self.obstacles)), np.nan) if visible is None \
+            else visible  # fmt: skip
         self._columns: dict[str, np.ndarray] = {}
+
+    def separation_of(self, i: int) -> np.ndarray:
+        """The distance [m] from the UAV to obstacle ``i``'s surface at each step, 0 at
+        contact (NaN where the state is): the truth, computed from the states and the
+        obstacle's motion, never fed back."""
+        ob = self.obstacles[i]
+        if i == 0:  # the obs_* columns, kept
+            c = [self[f"obs_{a}_ned_m"] for a in "xyz"]
+        else:
+            c = list(ob.position_rows(self["t_s"]))
+        dx, dy, dz = (self[a + "_ned_m"] - ci for a, ci in zip("xyz", c, strict=True))
+        gap = np.sqrt(dx * dx + dy * dy + dz * dz) - ob.radius_m
+        return np.where(gap <= 0.0, 0.0, gap)  # 0 at contact; NaN stays NaN
 
     def __getitem__(self, name: str) -> np.ndarray:
         column = self._columns.get(name)
@@ -105,7 +127,8 @@ class Trace(Mapping[str, np.ndarray]):
         if name == "separation_m":
             if ob is None:
                 return np.full(n, np.nan)
-            dx, dy, dz = (self[a + "_ned_m"] - self[f"obs_{a}_ned_m"] for a in "xyz")
-            gap = np.sqrt(dx * dx + dy * dy + dz * dz) - ob.radius_m
-            return np.where(gap <= 0.0, 0.0, gap)  # 0 at contact; NaN stays NaN
+            least = self.separation_of(0)
+            for i in range(1, len(self.obstacles)):
+                least = np.minimum(least, self.separation_of(i))  # NaN stays NaN
+            return least
         raise KeyError(name)

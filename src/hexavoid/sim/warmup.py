@@ -97,7 +97,8 @@ def compile_part(part: str) -> None:
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
     if part == "perception":  # perceive and the bounding sphere are inlined where called
-        farthest_pair_in(sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0]), a.work[1])
+        pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0], a.visible[0])
+        farthest_pair_in(pts, a.work[1])
     elif part == "frame":
         frame_step(True, centre, 1.0, x, velocity_ned(x), 0.0, a.track, a.guidance)
     elif part == "decision":
