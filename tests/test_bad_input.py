@@ -237,7 +237,10 @@ def test_json_is_strict_and_lists_what_was_not_finite(tmp_path: Path) -> None:
     ("sets", "non_finite"),
     [
         # the obstacle so far away that the distance overflows: an infinite separation
-        (["obstacles.0.position_ned_m=[1e300, 0.0, 0.0]"], {"min_separation_m": "inf"}),
+        (
+            ["obstacles.0.position_ned_m=[1e300, 0.0, 0.0]"],
+            {"min_separation_m": "inf", "obstacles.0.min_separation_m": "inf"},
+        ),
         # a diverged run (tests/test_faults.py): its summary holds no non-finite value
         (["controller.dt_s=0.5", "lidar.period_s=0.5", "duration_s=60"], None),
     ],
@@ -253,7 +256,11 @@ def test_a_run_summary_is_strict_json(
     summary = _strict((tmp_path / "summary.json").read_text())
     assert summary.get("non_finite") == non_finite
     if non_finite:
-        assert all(summary[k] is None for k in non_finite)
+        for key in non_finite:  # a dotted path: obstacles.0.min_separation_m
+            node = summary
+            for part in key.split("."):
+                node = node[int(part)] if isinstance(node, list) else node[part]
+            assert node is None, key
 
 
 def test_a_campaign_summary_is_strict_json(

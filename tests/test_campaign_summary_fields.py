@@ -121,11 +121,15 @@ def expected(rows: list[Row], spec: CampaignSpec, **call: Any) -> dict[str, Any]
     by = {a: {r["index"]: r for r in rows if r["algorithm"] == a} for a in names}
     per = {a: per_algorithm(list(by[a].values())) for a in names}
     first = per[names[0]]
-    draws = first["n_scenarios"] + first["n_rejected_draws"]
+    # each kept scenario's obstacles (1 where a row does not say): a draw is an obstacle's
+    kept = [r.get("n_obstacles") or 1 for r in by[names[0]].values() if not r.get("excluded")]
+    draws = sum(kept) + first["n_rejected_draws"]
     return {
         "campaign": spec.name, "seed": call["seed"], "n_requested": call["n"],
         "count": spec.draw.count, "fov_exclusion": spec.draw.fov_exclusion,
-        "acceptance_rate": round(first["n_scenarios"] / draws, 6) if draws else None,
+        "acceptance_rate": round(sum(kept) / draws, 6) if draws else None,
+        "n_obstacles": {"min": min(kept), "max": max(kept),
+                        "mean": round(sum(kept) / len(kept), 6)} if kept else None,
         "primary_algorithm": names[0], "profile": spec.base.guidance.profile,
         "safety_margin_m": spec.base.guidance.safety_margin_m, **first,
         "n_resumed": call["n_resumed"], "wall_time_s": round(call["wall_time_s"], 3),

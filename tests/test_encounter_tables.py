@@ -288,8 +288,8 @@ def _bad_parquet(kind: str) -> pa.Table:
 
 
 BAD_CSV = [
-    ([HEADER, ROW.replace("1,", "2,", 1), ROW, ROW], "table.csv row 3, column encounter: "
-     "encounter 1 is also row 2: an encounter has one obstacle"),
+    ([HEADER, ROW, ROW.replace("1,", "2,", 1), ROW], "table.csv row 3, column encounter: "
+     "encounter 1 is also row 1, with other encounters between: the rows of an encounter"),
     ([HEADER, ROW, ROW.replace("1,1.0", "2,1.0", 1), ROW.replace("1,1.0", "3,-1", 1)],
      "table.csv row 3, column radius_m: must be > 0, got -1.0"),
     ([HEADER, ROW.replace("1,1.0", "1,0", 1)], "table.csv row 1, column radius_m: must be > 0"),

@@ -126,7 +126,10 @@ def test_every_field_is_what_the_trace_shows(case: str, tmp_path: Path) -> None:
     assert s["wall_time_s"] == r6(res.wall_time_s) and 0.0 < s["wall_time_s"] <= elapsed + 1e-6
     write_run(res, tmp_path)
     on_disk = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
-    assert on_disk == json.loads(json.dumps(s))  # the same fields, strict JSON
+    # the same fields, strict JSON, and the one obstacle's own: the summary's, over all
+    own = {k: want[k] for k in ("min_separation_m", "min_separation_time_s",
+                                "first_detection_time_s")}  # fmt: skip
+    assert on_disk == json.loads(json.dumps({**s, "obstacles": [own]}))
 
 
 def test_the_cases_cover_each_kind_of_answer() -> None:

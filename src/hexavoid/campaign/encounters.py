@@ -79,6 +79,10 @@ class EncounterTable:
     def __len__(self) -> int:
         return int(self.starts.shape[0] - 1)
 
+    def obstacle(self, index: int) -> dict[str, float]:
+        """The first obstacle of encounter ``index`` (:meth:`obstacles`)."""
+        return self.obstacles(index)[0]
+
     def obstacles(self, index: int) -> list[dict[str, float]]:
         """Encounter ``index`` (0-based, in file order): its rows as {column: value} of
         :data:`OBSTACLE_COLUMNS`, in file order."""
