@@ -24,6 +24,7 @@ from hexavoid.campaign.spec import load_campaign_spec
 from hexavoid.campaign.store import SCHEMA, CampaignStore
 from hexavoid.cli import MAX_ERROR_CHARS, main
 from hexavoid.errors import UserError
+from hexavoid.sim.budget import MAX_OBSTACLES
 
 SETS = ["base.duration_s=12"]  # as tests/test_campaign_runs.py: the encounters are over by then
 DRAW_ONLY = ["l_p_m", "t_go_s", "v_o_mps", "a_o_mps2", "theta_p_rad", "varphi_p_rad"]
@@ -125,6 +126,54 @@ def test_a_campaigns_encounters_fly_again(original: Path, tmp_path: Path, fmt: s
     orig = json.loads((original / "summary.json").read_text())
     for key in ("n_collided", "n_margin_violated", "min_separation_m", "pairs"):
         assert summary[key] == orig[key], key
+
+
+@pytest.fixture(scope="module")
+def original_many(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Four drawn encounters of sim3 with 2 to 4 obstacles each, three algorithms."""
+    out = tmp_path_factory.mktemp("original_many")
+    sets = [*SETS, "draw.n_obstacles={low=2, high=4}"]
+    run_campaign(load_campaign_spec("sim3", sets), n=4, seed=11, workers=1, out=out,
+                 progress=False)  # fmt: skip
+    return out
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "csv"])
+def test_a_campaigns_encounters_of_several_obstacles_fly_again(
+    original_many: Path, tmp_path: Path, fmt: str
+) -> None:
+    runs = ds.dataset(original_many / "runs.parquet", format="parquet").to_table()
+    table, path = encounters.table_of_runs(runs), tmp_path / f"encounters.{fmt}"
+    assert table.column_names == list(COLUMNS)
+    n_obstacles = runs.filter(pc.equal(runs.column("algorithm"), "proposed")).sort_by("index")
+    assert table.num_rows == sum(n_obstacles.column("n_obstacles").to_pylist()) > 4
+    pq.write_table(table, path) if fmt == "parquet" else pacsv.write_csv(table, path)
+    spec = load_campaign_spec("sim3", [*SETS, f"encounters.file={path}"])
+    assert spec.n_scenarios == 4 and spec.encounters.table.most_obstacles >= 2
+    out = tmp_path / "replay"
+    summary = run_campaign(spec, workers=2, out=out, progress=False)
+    before, after = _rows(original_many), _rows(out)
+    outcome = [c for c in SCHEMA.names if c not in {*DRAW_ONLY, "rejected_draws", "wall_time_s"}]
+    _same(before, after, outcome)  # every obstacle and its own outcome, every run's outcome
+    assert all(r["n_obstacles"] >= 2 for r in after)
+    assert summary["n_obstacles"] == json.loads((original_many / "summary.json").read_text())[
+        "n_obstacles"]  # fmt: skip
+
+
+def test_rows_of_one_id_are_one_encounters_obstacles(tmp_path: Path) -> None:
+    crossing = ROW.replace("1,1.0,18.0,0.0", "1,0.8,30.0,5.0", 1)
+    _csv(tmp_path, [HEADER, ROW.replace("1,", "07,", 1), crossing.replace("1,", "7,", 1),
+                    ROW.replace("1,", "2,", 1)])  # fmt: skip
+    spec = load_campaign_spec(_hover_spec(tmp_path, "table.csv"))
+    table = spec.encounters.table
+    assert len(table) == spec.n_scenarios == 2 and table.most_obstacles == 2
+    assert [o["radius_m"] for o in table.obstacles(0)] == [1.0, 0.8]  # "07" is 7, file order
+    summary = run_campaign(spec, workers=1, out=tmp_path / "out", progress=False)
+    rows = _rows(tmp_path / "out")
+    assert [r["n_obstacles"] for r in rows] == [2, 1]
+    assert [o["obs_x0_ned_m"] for o in rows[0]["obstacles"]] == [18.0, 30.0]
+    assert rows[0]["obs_x0_ned_m"] == 18.0  # the obs_* columns: the first obstacle's
+    assert summary["n_obstacles"] == {"min": 1, "max": 2, "mean": 1.5}
 
 
 def test_workers_get_the_rows_not_the_path(original: Path, tmp_path: Path) -> None:
@@ -312,6 +361,15 @@ BAD_CSV = [
     ([HEADER + ",radius_m", ROW + ",1.0"], "table.csv: column 'radius_m' appears twice"),
     ([HEADER], "table.csv: no rows"),
     ([""], "table.csv: empty file"),
+    # several obstacles an encounter (issue 16): rows of one id adjacent, an integer id in
+    # every row, at most MAX_OBSTACLES of them
+    ([HEADER, ROW, ROW.replace("1,", "2,", 1), ROW.replace("1,", "3,", 1), ROW],
+     "table.csv row 4, column encounter: encounter 1 is also row 1, with other encounters"),
+    ([HEADER, ROW, ROW.replace("1,", "1.0,", 1)],
+     "table.csv row 2, column encounter: must be an integer, got '1.0'"),
+    ([HEADER, *[ROW] * (MAX_OBSTACLES + 1)], f"table.csv row {MAX_OBSTACLES + 1}, column "
+     f"encounter: encounter 1 has {MAX_OBSTACLES + 1} rows (obstacles), more than "
+     f"{MAX_OBSTACLES}"),
 ]  # fmt: skip
 
 
