@@ -6,6 +6,9 @@ Scenario ``index`` of a campaign with seed ``seed`` draws from its own stream,
 ``SeedSequence(seed).spawn`` would give - so what it draws never depends on worker count,
 batch size or order. In ``count = "kept"`` mode an excluded draw is redrawn from the same
 stream and counted; in ``"drawn"`` mode the scenario's single draw is kept or excluded.
+With ``draw.n_obstacles`` (issue 16) the stream then gives the count and each further
+obstacle, drawn and excluded as the first (:func:`draw_encounter`); a table's encounter is
+its rows of one id.
 """
 
 from __future__ import annotations

@@ -47,8 +47,9 @@ MAX_RUN_BYTES = 4 * 2**30  # allocated by one run (the paper's: at most 4 MB)
 # Obstacles of one run (a scenario's [[obstacles]], one encounter's rows of a table, a
 # generator's draw.n_obstacles.high). Each costs every frame a culling test in the LiDAR and
 # every step of the avoidability bound's ~26 escape flights a distance (campaign.bound), and
-# gives summary.json an entry and the trajectory figure a track: at 64 the bound's distances
-# cost about what its flights do, and the figure is still readable (the paper's: 1).
+# gives summary.json an entry and the trajectory figure a track: at 64 the bound's escape
+# flights cost 1.6 times what they cost with one (652 against 402 ns a step, measured
+# 2026-12-17), and the figure is still readable (the paper's: 1).
 MAX_OBSTACLES = 64
 
 # states 96, wrenches 32 and NED velocities 24 (sim.inputs.loop_inputs), the trace's 51
