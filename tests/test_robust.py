@@ -14,13 +14,16 @@ from hexavoid.guidance.command import new_memory
 from hexavoid.guidance.proposed import AVOID, GOAL
 from hexavoid.guidance.robust import (
     M_AVOIDING,
+    M_CHOICE,
     _aim_z,
     first_frame_estimate,
     predicted_gap,
     robust_decision,
 )
 from hexavoid.guidance.robust_params import (
+    R_AIM_D,
     R_AZMAX,
+    R_FLOOR,
     R_KP,
     R_VZMAX,
     R_WV,
@@ -142,6 +145,51 @@ def test_an_obstacle_on_the_path_is_avoided_level_and_clear() -> None:
     miss = math.sqrt(max(81.0 - along**2, 0.0)) if along > 0.0 else 9.0
     assert miss > r_s - 0.5
     assert abs(u[1]) > 0.3  # it turns off the path
+
+
+def _exhaustive_choice(xhat: np.ndarray, r_s: float, held: int, p: np.ndarray) -> int:
+    """The documented rule, every candidate predicted whole: the clear one (gap >= buffer)
+    of most progress (the first of equals), the held one if clear and within 0.25 of it,
+    else the one of largest gap."""
+    n, buffer, best, best_score, most, most_gap = 24, 0.5, -1, -math.inf, -1, -math.inf
+    psi = math.atan2(GOAL_NED[1] - R_UAV[1], GOAL_NED[0] - R_UAV[0])
+    gaps, scores = {}, {}
+    for h in range(n + 1):
+        far = R_UAV.copy()
+        if h < n:
+            far[:2] += p[R_AIM_D] * np.array([math.cos(psi + 2 * math.pi * h / n),
+                                              math.sin(psi + 2 * math.pi * h / n)])  # fmt: skip
+        for v, target_z in enumerate((GOAL_NED[2], -1e9, p[R_FLOOR])):
+            k = 3 * h + v
+            gaps[k] = predicted_gap(R_UAV, V_UAV, far, target_z, xhat, r_s, p)[0]
+            scores[k] = (math.cos(2 * math.pi * h / n) if h < n else 0.0) - (0.5 if v else 0.0)
+            if gaps[k] > most_gap:
+                most, most_gap = k, gaps[k]
+            if gaps[k] >= buffer and scores[k] > best_score:
+                best, best_score = k, scores[k]
+    if best < 0:
+        return most
+    if held >= 0 and gaps[held] >= buffer and scores[held] >= best_score - 0.25:
+        return held
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_ordered_search_chooses_as_predicting_every_candidate_whole(seed: int) -> None:
+    """robust predicts candidates in order of score and stops early; on random threats its
+    choice is the exhaustive rule's, written out above, held choice or none."""
+    rng = np.random.default_rng(seed)
+    p = _plant()
+    for _ in range(8):
+        pos = (rng.uniform(4.0, 12.0), rng.uniform(-4.0, 4.0), -3.0 + rng.uniform(-2.0, 2.0))
+        xhat = _xhat(pos, (rng.uniform(-6.0, 0.0), rng.uniform(-3.0, 3.0), rng.uniform(-1, 1)))
+        r_s = rng.uniform(2.5, 5.0)
+        held = int(rng.integers(-1, 75))
+        mem = new_memory(0.0)
+        mem[M_AVOIDING], mem[M_CHOICE], mem[7] = float(held >= 0), float(max(held, 0)), 1.0
+        mode, _ = robust_decision(R_UAV, V_UAV, xhat, r_s, GOAL_NED, mem, p)
+        if mode == AVOID:
+            assert int(mem[M_CHOICE]) == _exhaustive_choice(xhat, r_s, held, p)
 
 
 def test_the_avoidance_is_held_until_the_closest_approach_has_passed() -> None:
