@@ -119,3 +119,13 @@ def test_a_campaign_returns_its_summary_with_its_store_and_rows(tmp_path: Path) 
     assert rows.column_names == ["index", "algorithm", "min_separation_m"]
     assert sorted(set(rows.column("algorithm").to_pylist())) == sorted(spec.algorithms)
     assert "bound_slack_s" in result.runs().column_names
+
+
+def test_a_campaigns_rows_refuse_unknown_columns(tmp_path: Path) -> None:
+    spec = hexavoid.load_campaign_spec("sim3", ["base.duration_s=12", 'algorithms=["none"]'])
+    result = hexavoid.run_campaign(spec, n=1, workers=1, out=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="no column 'nope'"):
+        result.runs(["min_separation_m", "nope"])
+    with pytest.raises(ValueError, match="a list of column names"):
+        result.runs("min_separation_m")  # type: ignore[arg-type]
+    assert result.runs([]).column_names == ["index", "algorithm"]

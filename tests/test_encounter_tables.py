@@ -25,6 +25,7 @@ from hexavoid.campaign.store import SCHEMA, CampaignStore
 from hexavoid.cli import MAX_ERROR_CHARS, main
 from hexavoid.errors import UserError
 from hexavoid.sim.budget import MAX_OBSTACLES
+from hexavoid.sim.scenario import ScenarioError
 
 SETS = ["base.duration_s=12"]  # as tests/test_campaign_runs.py: the encounters are over by then
 DRAW_ONLY = ["l_p_m", "t_go_s", "v_o_mps", "a_o_mps2", "theta_p_rad", "varphi_p_rad"]
@@ -459,3 +460,18 @@ def test_a_radius_beyond_the_budget_names_its_row(
     code, err = _cli(["campaign", str(_hover_spec(tmp_path, "table.csv"))], capsys)
     _refused(code, err, "table.csv row 2, column radius_m: 50 m")
     assert "surface points" in err
+
+
+def test_the_budget_is_each_encounters_own(tmp_path: Path) -> None:
+    """40 small obstacles in one encounter and one large in another each fit the point
+    limit; only an encounter whose own obstacles exceed it is refused, naming its row."""
+    small = [ROW.replace("1,1.0", "1,0.5", 1)] * 40
+    big = ROW.replace("1,1.0", "2,10.0", 1)
+    _csv(tmp_path, [HEADER, *small, big])
+    spec = load_campaign_spec(str(_hover_spec(tmp_path, "table.csv")))
+    assert spec.encounters is not None and spec.encounters.table.most_obstacles == 40
+    heavy = [ROW.replace("1,1.0", "3,9.0", 1)] * 20  # 20 x ~102 000 points in one encounter
+    _csv(tmp_path, [HEADER, *small, big, *heavy])
+    with pytest.raises(ScenarioError, match=r"table.csv row 42, column radius_m: 9 m .* the "
+                                            r"20 obstacles .* in all"):  # fmt: skip
+        load_campaign_spec(str(_hover_spec(tmp_path, "table.csv")))

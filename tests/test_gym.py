@@ -104,6 +104,13 @@ def test_options_index_picks_the_campaign_row_and_a_table_its_rows() -> None:
     assert info["index"] == 42 and env.encounter == scenario_encounter(spec, spec.seed, 42)
     with pytest.raises(ValueError, match="index"):
         env.reset(options={"index": env.n_encounters})
+    for bad, needle in ((2.7, "an integer, got 2.7"), (True, "an integer, got True"),
+                        (None, "an integer, got None")):  # fmt: skip
+        with pytest.raises(ValueError, match=needle):
+            env.reset(options={"index": bad})
+    with pytest.raises(ValueError, match="no option 'idx'"):
+        env.reset(options={"idx": 3})
+    assert env.reset(options={"index": np.int64(7)})[1]["index"] == 7
     table = read_encounter_table(TABLE, "head_on.csv")
     on_table = AvoidEnv(encounters=TABLE)
     assert on_table.n_encounters == len(table)

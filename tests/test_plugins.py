@@ -12,6 +12,7 @@ import pytest
 from hexavoid.campaign.batch import scenario_rows
 from hexavoid.campaign.spec import load_campaign_spec
 from hexavoid.cli import main
+from hexavoid.errors import UserError
 from hexavoid.guidance import registry
 from hexavoid.guidance.contract import Decision, Mode, PluginError, View
 from hexavoid.guidance.plugin import as_plugin, load_plugin
@@ -141,6 +142,63 @@ def test_the_command_line_refuses_unknown_names_and_plugins(
     assert main(["run", "sim1", "--plugin", "boom:Boom", "--out", str(tmp_path / "b"),
                  "--no-plots"]) == 2  # fmt: skip
     assert "Boom.decide raised ValueError: boom" in capsys.readouterr().err
+
+
+class RaisesWhenMade:
+    def __init__(self) -> None:
+        raise RuntimeError("no instance")
+
+    def decide(self, view: View) -> Decision:  # pragma: no cover - never made
+        return Decision(Mode.GOAL, view.goal_ned)
+
+
+class HoldsALock:
+    """An instance that can be neither copied nor pickled."""
+
+    def __init__(self) -> None:
+        import threading
+
+        self.lock = threading.Lock()
+
+    def decide(self, view: View) -> Decision:
+        return Decision(Mode.GOAL, view.goal_ned)
+
+
+class CallsItselfProposed:
+    name = "proposed"
+
+    def decide(self, view: View) -> Decision:
+        return Decision(Mode.GOAL, view.goal_ned)
+
+
+def test_a_plugin_that_cannot_be_made_or_sent_is_a_plugin_error(tmp_path: Path) -> None:
+    with pytest.raises(PluginError, match="RaisesWhenMade: making an instance raised "
+                                          "RuntimeError: no instance"):  # fmt: skip
+        simulate(load_scenario("sim2"), plugin=RaisesWhenMade)
+    rows = _rows(RaisesWhenMade, 0)
+    assert rows["RaisesWhenMade"]["error"].startswith("PluginError: RaisesWhenMade: making")
+    with pytest.raises(PluginError, match="HoldsALock: copying the instance raised TypeError"):
+        simulate(load_scenario("sim2"), plugin=HoldsALock())
+    from hexavoid.campaign.runner import run_campaign
+
+    with pytest.raises(UserError, match="--plugin HoldsALock: cannot be sent to the workers"):
+        run_campaign("sim3", n=2, workers=2, out=tmp_path / "c", progress=False,
+                     plugin=HoldsALock())  # fmt: skip
+    assert not (tmp_path / "c" / "runs.parquet").exists()
+
+
+def test_a_plugin_may_not_take_an_algorithms_name() -> None:
+    with pytest.raises(UserError, match="plugin name 'proposed' is an algorithm's already"):
+        simulate(load_scenario("sim2"), plugin=CallsItselfProposed)
+
+
+def test_a_yaw_command_is_a_real_number_not_a_bool() -> None:
+    from hexavoid.guidance.plugin import command_of
+
+    goal = np.array([25.0, 0.0, -3.0])
+    assert command_of(Decision(Mode.GOAL, goal, np.float32(0.5)), "p", "")[2] == 0.5
+    with pytest.raises(PluginError, match="psi_cmd_rad True"):
+        command_of(Decision(Mode.GOAL, goal, True), "p", "")  # type: ignore[arg-type]
 
 
 def test_load_plugin_names_it_by_its_class() -> None:

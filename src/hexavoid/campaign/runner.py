@@ -8,6 +8,7 @@ rows.
 
 from __future__ import annotations
 
+import pickle
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,8 +21,7 @@ from hexavoid.campaign.spec import MAX_SCENARIOS, MAX_SEED, CampaignSpec, load_c
 from hexavoid.campaign.store import SCHEMA, CampaignStore
 from hexavoid.errors import UserError, elide
 from hexavoid.forking import usable_cores
-from hexavoid.guidance.plugin import as_plugin
-from hexavoid.guidance.registry import names
+from hexavoid.guidance.plugin import Plugin, as_plugin
 from hexavoid.outdir import writer_lock
 
 if TYPE_CHECKING:
@@ -45,10 +45,29 @@ class CampaignResult(dict[str, Any]):
 
     def runs(self, columns: list[str] | None = None) -> pa.Table:
         """The campaign's rows (``runs.parquet``, checked against its ledger): one per
-        scenario and algorithm, the columns of docs/campaigns.md (all when ``columns`` is
-        None) in their units; ``.to_pandas()`` makes it a frame."""
+        scenario and algorithm, sorted by algorithm and index; ``index``, ``algorithm`` and
+        the named columns of docs/campaigns.md (all when ``columns`` is None) in their units;
+        ``.to_pandas()`` makes it a frame. ValueError for a name no row has."""
+        if isinstance(columns, str) or (columns is not None and not all(
+                isinstance(c, str) for c in columns)):  # fmt: skip
+            raise ValueError(f"columns {columns!r}: a list of column names, or None")
+        unknown = [c for c in columns or [] if c not in SCHEMA.names]
+        if unknown:
+            raise ValueError(f"columns: no column {unknown[0]!r} (docs/campaigns.md lists them)")
         n = int(self["n_scenarios"])
-        return self.store.read(SCHEMA.names if columns is None else columns, n)
+        return self.store.read(SCHEMA.names if columns is None else list(columns), n)
+
+
+def _check_shippable(plugin: Plugin, scheduler: str | None) -> None:
+    """Refuse (:class:`UserError`) a plugin the workers cannot be sent: local processes
+    get it pickled, a Dask cluster cloudpickled (its module by value)."""
+    import cloudpickle
+
+    try:
+        (pickle.dumps if scheduler is None else cloudpickle.dumps)(plugin)
+    except Exception as err:
+        raise UserError(f"--plugin {plugin.name}: cannot be sent to the workers "
+                        f"({type(err).__name__}: {elide(str(err))})") from None  # fmt: skip
 
 
 def max_workers() -> int:
@@ -91,13 +110,14 @@ def run_campaign(
         raise UserError(f"--n {n}: the encounter table {elide(spec.encounters.file)} holds only "
                         f"{spec.encounters.n_encounters} encounters")  # fmt: skip
     if plugin is not None:
-        plugin = as_plugin(plugin)
-        if plugin.name in (*names(), *spec.algorithms):
+        plugin = as_plugin(plugin)  # refuses a registered algorithm's name
+        if plugin.name in spec.algorithms:
             raise UserError(f"--plugin: its name {plugin.name!r} is an algorithm's already; "
                             "give the class a name attribute of its own")  # fmt: skip
         spec = spec.model_copy(update={"plugin": plugin.name})
         if scheduler is not None:
             ship_by_value(plugin)
+        _check_shippable(plugin, scheduler)
     if workers is not None and scheduler is not None:
         raise UserError("--workers and --scheduler: give one (a cluster brings its own workers)")
     with writer_lock(out, "campaign"):

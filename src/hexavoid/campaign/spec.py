@@ -15,6 +15,7 @@ import math
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import (
     Field,
     SerializerFunctionWrapHandler,
@@ -27,7 +28,7 @@ from hexavoid.campaign.encounters import MAX_ENCOUNTERS, EncounterTable, read_en
 from hexavoid.errors import elide
 from hexavoid.guidance.options import AlgorithmName
 from hexavoid.guidance.registry import PROPOSED
-from hexavoid.sim.budget import MAX_OBSTACLES, check_drawn_obstacle
+from hexavoid.sim.budget import MAX_OBSTACLES, check_drawn_obstacle, check_table_encounter
 from hexavoid.sim.scenario import (
     DEFAULT_POINT_SPACING_M,
     Scenario,
@@ -262,14 +263,15 @@ class CampaignSpec(Model):
         if self.n_scenarios > enc.n_encounters:
             raise ValueError(f"n_scenarios: {self.n_scenarios} is more than the "
                              f"{enc.n_encounters} encounters of {elide(enc.file)}")  # fmt: skip
-        if enc.table is not None:  # the largest obstacle, at the default point spacing, as
-            # many times as the most obstacles an encounter has (a bound on every encounter)
-            row = int(enc.table.values[:, 0].argmax())
-            check_drawn_obstacle(self.base, float(enc.table.values[row, 0]),
-                                 DEFAULT_POINT_SPACING_M,
-                                 field=f"{enc.table.label} row {row + 1}, column radius_m",
-                                 remedy="use smaller radii",
-                                 count=enc.table.most_obstacles)  # fmt: skip
+        if enc.table is not None:  # the encounter of most surface points (default spacing)
+            t = enc.table
+            radii = t.values[:, 0]
+            points = np.maximum(4.0, np.round(4.0 * np.pi * (radii / DEFAULT_POINT_SPACING_M) ** 2))
+            e = int(np.add.reduceat(points, t.starts[:-1]).argmax())
+            a, b = int(t.starts[e]), int(t.starts[e + 1])
+            check_table_encounter(self.base, radii[a:b].tolist(),
+                                  [f"{t.label} row {r + 1}, column radius_m" for r in range(a, b)],
+                                  DEFAULT_POINT_SPACING_M)  # fmt: skip
 
     @property
     def flown(self) -> list[str]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import importlib
 import math
+import numbers
 import re
 from dataclasses import dataclass
 from typing import Any
@@ -20,6 +21,7 @@ import numpy as np
 
 from hexavoid.errors import UserError, elide
 from hexavoid.guidance.contract import Decision, Mode, PluginError, View
+from hexavoid.guidance.registry import names
 
 __all__ = ["Plugin", "as_plugin", "load_plugin", "decide", "command_of", "when"]
 
@@ -38,9 +40,13 @@ class Plugin:
     source: Any
 
     def instance(self) -> Any:
-        """A fresh plugin object for one run."""
-        made = copy.deepcopy(self.source) if hasattr(self.source, "decide") and not isinstance(
-            self.source, type) else self.source()  # fmt: skip
+        """A fresh plugin object for one run; :class:`PluginError` when making it raises."""
+        copied = hasattr(self.source, "decide") and not isinstance(self.source, type)
+        try:
+            made = copy.deepcopy(self.source) if copied else self.source()
+        except Exception as err:
+            how = "copying the instance" if copied else "making an instance"
+            raise PluginError(f"{self.name}: {how} raised {type(err).__name__}: {err}") from err
         if not callable(getattr(made, "decide", None)):
             raise PluginError(f"{self.name}: {type(made).__name__} has no decide(view) method")
         return made
@@ -56,6 +62,9 @@ def as_plugin(obj: Any) -> Plugin:
     if not _NAME.match(name):
         raise UserError(f"plugin name {elide(repr(name))}: a letter, then letters, digits, "
                         "'_' or '-' (64 at most)")  # fmt: skip
+    if name in names():
+        raise UserError(f"plugin name {name!r} is an algorithm's already; give the class a "
+                        "name attribute of its own")  # fmt: skip
     return Plugin(name, obj)
 
 
@@ -98,7 +107,8 @@ def command_of(d: Any, name: str, where: str) -> tuple[int, np.ndarray, float]:
         got = f"mode {d.mode!r}, r_cmd_ned {elide(repr(d.r_cmd_ned))}"
         raise PluginError(f"{name}.decide: {got}: a Mode and 3 finite floats {where}")
     psi = d.psi_cmd_rad
-    if psi is not None and not (isinstance(psi, int | float) and math.isfinite(psi)):
+    if psi is not None and not (isinstance(psi, numbers.Real) and not isinstance(psi, bool)
+                                and math.isfinite(psi)):  # fmt: skip
         raise PluginError(f"{name}.decide: psi_cmd_rad {psi!r}: a finite float or None {where}")
     return int(d.mode), aim, math.nan if psi is None else float(psi)
 

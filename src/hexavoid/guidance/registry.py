@@ -85,14 +85,14 @@ def load_entry_points() -> None:
     global _searched
     if _searched:
         return
-    _searched = True
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         try:
             kernel = ep.load()
         except Exception as err:
             what = f"entry point {ep.name} = {ep.value!r} of group {ENTRY_POINT_GROUP}"
             raise ValueError(f"{what}: {type(err).__name__}: {err}") from err
-        register(ep.name, kernel, f"entry point {ep.value}")
+        register(ep.name, kernel, f"entry point {ep.value}")  # the same again: a no-op
+    _searched = True  # only when all loaded: a broken one is refused at every search
 
 
 def names() -> tuple[str, ...]:

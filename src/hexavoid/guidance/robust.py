@@ -155,7 +155,8 @@ def predicted_gap(r_uav: np.ndarray, v_uav: np.ndarray, far: np.ndarray, target_
             ax, ay = ax * amax / a, ay * amax / a
         az = -2.0 * zv * wv * vz - wv * wv * (pz - _aim_z(pz, vz, target_z, p))  # eq 7's loop
         # eqs 11-12 tilt for ``a`` as if the thrust held the weight; eq 7's thrust is
-        # m (g - az) / cos(tilt), so the tilt gives (g - az) / g of ``a``: less in a dive
+        # m (g - az) / cos(tilt), so the tilt gives (g - az) / g of ``a``: less in a dive,
+        # more in a climb
         lift = max(g - az, 0.0) / g
         ax, ay = ax * lift, ay * lift
         vx, vy, vz = vx + ax * dt, vy + ay * dt, vz + az * dt

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -50,7 +51,7 @@ class AvoidEnv(gymnasium.Env[np.ndarray, np.ndarray]):
       ``encounters``: a CSV or Parquet encounter table flown instead of the spec's
       generator (``encounters.file=PATH``; a relative path from the current folder for a
       built-in spec, else from the spec file's). An episode is the encounter of one campaign
-      index, ``0 <= index < n_scenarios`` (the spec's; a table's rows): the row that
+      index, ``0 <= index < n_scenarios`` (the spec's; a table's encounters): the row that
       ``hexavoid campaign`` flies with the spec's seed.
     - ``max_speed_mps`` [m/s]: the bound of the commanded horizontal speed (the norm of its
       north and east parts); ``max_vertical_mps`` [m/s]: of the vertical one.
@@ -115,8 +116,14 @@ class AvoidEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     def _draw_index(self, options: dict[str, Any] | None) -> tuple[int, Encounter]:
         spec, seed = self.campaign_spec, self.campaign_spec.seed
+        unknown = sorted(set(options or {}) - {"index"})
+        if unknown:
+            raise ValueError(f"options: no option {unknown[0]!r} (only 'index')")
         if options and "index" in options:
-            index = int(options["index"])
+            raw = options["index"]
+            if isinstance(raw, bool) or not isinstance(raw, numbers.Integral):
+                raise ValueError(f"options['index']: an integer, got {raw!r}")
+            index = int(raw)
             if not 0 <= index < self.n_encounters:
                 raise ValueError(f"options['index']: must be in [0, {self.n_encounters}), "
                                  f"got {options['index']!r}")  # fmt: skip

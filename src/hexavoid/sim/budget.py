@@ -153,6 +153,17 @@ def check_scenario(sc: Scenario, default_spacing_m: float) -> None:
     _check(sc, obstacles, "", "use a larger point_spacing_m")
 
 
+def check_table_encounter(base: Scenario, radii_m: list[float], fields: list[str],
+                          spacing_m: float) -> None:  # fmt: skip
+    """ValueError naming the row (``fields``) when a run of ``base`` with one encounter
+    table's obstacles of ``radii_m``, their surface points ``spacing_m`` apart, is beyond a
+    limit."""
+    obstacles = [(field, f"{r:g} m at the default point spacing of {spacing_m:g} m",
+                  surface_point_count(r, spacing_m)) for r, field in zip(radii_m, fields,
+                                                                          strict=True)]  # fmt: skip
+    _check(base, obstacles, "base.", "use smaller radii")
+
+
 def check_drawn_obstacle(
     base: Scenario, radius_m: float, spacing_m: float, field: str = "draw.radius_m.high",
     remedy: str = "use a smaller draw.radius_m.high", count: int = 1,
