@@ -131,10 +131,10 @@ def _check(sc: Scenario, obstacles: list[tuple[str, str, float]], prefix: str,
                          f"steps {they}")  # fmt: skip
 
 
-def check_obstacle_count(n: int, field: str, what: str = "obstacles") -> None:
+def check_obstacle_count(n: int, field: str) -> None:
     """ValueError naming ``field`` when ``n`` obstacles are more than :data:`MAX_OBSTACLES`."""
     if n > MAX_OBSTACLES:
-        raise ValueError(f"{field}: {_count(n)} {what} (limit {MAX_OBSTACLES} a run)")
+        raise ValueError(f"{field}: {_count(n)} obstacles (limit {MAX_OBSTACLES} a run)")
 
 
 def check_scenario(sc: Scenario, default_spacing_m: float) -> None:

@@ -173,8 +173,10 @@ class Stepper:
         except Exception as err:
             raise PluginError(f"{self.algorithm} raised {type(err).__name__}: {err} "
                               f"(frame {self._f}, t = {self._t_s():.2f} s)") from err  # fmt: skip
-        return command_of(Decision(Mode(mode), aim), self.algorithm,
-                          f"(frame {self._f}, t = {self._t_s():.2f} s)")  # fmt: skip
+        where = f"(frame {self._f}, t = {self._t_s():.2f} s)"
+        if mode not in (Mode.GOAL, Mode.AVOID):
+            raise PluginError(f"{self.algorithm}: mode {mode!r}: 0 (GOAL) or 1 (AVOID) {where}")
+        return command_of(Decision(Mode(mode), aim), self.algorithm, where)
 
     def _t_s(self) -> float:
         return float(self._f * self._in.spf * self._in.dt)

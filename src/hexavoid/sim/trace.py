@@ -56,7 +56,7 @@ class Trace(Mapping[str, np.ndarray]):
         self._obstacle = self.obstacles[0] if self.obstacles else None
         self._states, self._wrenches = states, wrenches
         self._velocities_ned, self._frames = velocities_ned, frames
-        self.steps_per_frame, self._spf, self._dt_s = steps_per_frame, steps_per_frame, dt_s
+        self.steps_per_frame, self._dt_s = steps_per_frame, dt_s
         n_frames = frames.shape[0]
         self.visible = np.full((n_frames, len(self.obstacles)), np.nan) if visible is None \
             else visible  # fmt: skip
@@ -105,7 +105,7 @@ class Trace(Mapping[str, np.ndarray]):
         if name in _WRENCH:
             return self._wrenches[:, _WRENCH[name]].copy()
         if name in _FRAME:  # each frame's value over its steps
-            return np.repeat(self._frames[:, _FRAME[name]], self._spf)[:n]
+            return np.repeat(self._frames[:, _FRAME[name]], self.steps_per_frame)[:n]
         if name in _NED_VELOCITY:
             return self._velocities_ned[:, _NED_VELOCITY[name]].copy()
         if name == "speed_mps":
