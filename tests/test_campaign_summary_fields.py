@@ -123,7 +123,10 @@ def expected(rows: list[Row], spec: CampaignSpec, **call: Any) -> dict[str, Any]
     first = per[names[0]]
     # each kept scenario's obstacles (1 where a row does not say): a draw is an obstacle's
     kept = [r.get("n_obstacles") or 1 for r in by[names[0]].values() if not r.get("excluded")]
-    draws = sum(kept) + first["n_rejected_draws"]
+    if spec.draw.count == "drawn":  # every obstacle drawn once: an excluded encounter's all
+        draws = sum(r.get("n_obstacles") or 1 for r in by[names[0]].values())
+    else:
+        draws = sum(kept) + first["n_rejected_draws"]
     return {
         "campaign": spec.name, "seed": call["seed"], "n_requested": call["n"],
         "count": spec.draw.count, "fov_exclusion": spec.draw.fov_exclusion,
@@ -274,3 +277,22 @@ def test_the_failures_list_holds_the_first_hundred_in_table_order() -> None:
     rows = [failed(i, "none", f"E{i}") for i in range(130, 0, -1)]
     s = run(rows, spec, seed=1, n=130, wall_time_s=1.0, n_resumed=0)
     assert [f["index"] for f in s["failures"]] == list(range(130, 30, -1))
+
+
+def test_a_drawn_campaign_of_several_obstacles_counts_every_obstacle_drawn() -> None:
+    """count = "drawn": an encounter is excluded when any of its obstacles is; its kept
+    obstacles were drawn too, so the acceptance rate is the kept encounters' obstacles over
+    every obstacle drawn (here 2 + 3 kept of 2 + 3 + 3 + 2)."""
+    spec = load_campaign_spec("sim3", ['algorithms=["none"]', "draw.count=drawn",
+                                       "draw.n_obstacles={low=2, high=3}"])  # fmt: skip
+    rows: list[Row] = []
+    for i, (n_obs, excluded, rejected) in enumerate([(2, False, 0), (3, False, 0), (3, True, 1),
+                                                     (2, True, 2)]):  # fmt: skip
+        if excluded:
+            rows.append({"index": i, "algorithm": "none", "excluded": True, "n_obstacles": n_obs,
+                         "rejected_draws": rejected})  # fmt: skip
+        else:
+            rows.append({**outcome(i, "none", 1.0), "n_obstacles": n_obs})
+    s = run(rows, spec, seed=0, n=4, wall_time_s=0.0, n_resumed=0)
+    assert s["acceptance_rate"] == round(5 / 10, 6)
+    assert s["n_obstacles"] == {"min": 2, "max": 3, "mean": 2.5}

@@ -204,9 +204,13 @@ def summarise(
         for name in names:
             per[name].update(_against_bound(cols[name]))
     primary = per[names[0]]
-    kept = cols[names[0]]["n_obstacles"][~cols[names[0]]["excluded"]]
+    obstacles, excluded = cols[names[0]]["n_obstacles"], cols[names[0]]["excluded"]
+    kept = obstacles[~excluded]
     n_kept = int(kept.sum())  # obstacles drawn and kept: each draw is one obstacle's
-    n_draws = n_kept + primary["n_rejected_draws"]
+    if spec.draw is not None and spec.draw.count == "drawn":  # every obstacle drawn once, an
+        n_draws = int(obstacles.sum())  # excluded encounter's kept ones included
+    else:  # each obstacle drawn again until kept
+        n_draws = n_kept + primary["n_rejected_draws"]
     return {
         "campaign": spec.name,
         "seed": seed,
