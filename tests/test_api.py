@@ -94,9 +94,12 @@ def test_the_paper_profile_is_written_once_and_is_every_open_points_default() ->
     assert GuidanceParams(profile="paper") == GuidanceParams.model_validate({})
 
 
-def test_a_result_plots_each_kind_as_a_figure_it_does_not_save(tmp_path: Path) -> None:
+def test_a_result_plots_each_kind_as_a_figure_it_does_not_save(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from matplotlib.figure import Figure
 
+    monkeypatch.chdir(tmp_path)  # a figure saved under a relative name would land here
     result = hexavoid.simulate(hexavoid.load_scenario("sim2"))
     for kind, n_axes in (("trajectory", 2), ("states", 5), ("estimates", 9)):
         fig = result.plot(kind)

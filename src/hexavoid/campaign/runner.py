@@ -61,10 +61,13 @@ class CampaignResult(dict[str, Any]):
 def _check_shippable(plugin: Plugin, scheduler: str | None) -> None:
     """Refuse (:class:`UserError`) a plugin the workers cannot be sent: local processes
     get it pickled, a Dask cluster cloudpickled (its module by value)."""
-    import cloudpickle
-
     try:
-        (pickle.dumps if scheduler is None else cloudpickle.dumps)(plugin)
+        if scheduler is None:
+            pickle.dumps(plugin)
+        else:
+            import cloudpickle
+
+            cloudpickle.dumps(plugin)
     except Exception as err:
         raise UserError(f"--plugin {plugin.name}: cannot be sent to the workers "
                         f"({type(err).__name__}: {elide(str(err))})") from None  # fmt: skip

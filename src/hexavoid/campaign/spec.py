@@ -44,6 +44,7 @@ from hexavoid.validation import (
     format_validation_error,
     whole_steps,
 )
+from hexavoid.world.obstacles import surface_point_count
 
 __all__ = ["Uniform", "IntRange", "DrawSpec", "EncountersSpec", "CampaignSpec",
            "load_campaign_spec", "CAMPAIGN_BUILTINS", "MAX_SCENARIOS", "MAX_SEED"]  # fmt: skip
@@ -67,17 +68,11 @@ class Uniform(Model):
         return self
 
 
-class IntRange(Model):
+class IntRange(Uniform):
     """A uniform distribution on the integers ``low`` to ``high``, both included."""
 
     low: int
     high: int
-
-    @model_validator(mode="after")
-    def _ordered(self) -> IntRange:
-        if self.high < self.low:
-            raise ValueError(f"high ({self.high}) must be >= low ({self.low})")
-        return self
 
 
 _ONE_OBSTACLE = IntRange(low=1, high=1)
@@ -266,7 +261,7 @@ class CampaignSpec(Model):
         if enc.table is not None:  # the encounter of most surface points (default spacing)
             t = enc.table
             radii = t.values[:, 0]
-            points = np.maximum(4.0, np.round(4.0 * np.pi * (radii / DEFAULT_POINT_SPACING_M) ** 2))
+            points = np.array([surface_point_count(r, DEFAULT_POINT_SPACING_M) for r in radii])
             e = int(np.add.reduceat(points, t.starts[:-1]).argmax())
             a, b = int(t.starts[e]), int(t.starts[e + 1])
             check_table_encounter(self.base, radii[a:b].tolist(),
