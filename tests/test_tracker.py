@@ -48,7 +48,8 @@ def test_assignment_equals_scipy(shape: tuple[int, int]) -> None:
 
 
 def fly(
-    centres: np.ndarray, yaw_rad: np.ndarray, lidar: LidarParams | None = None
+    centres: np.ndarray, yaw_rad: np.ndarray, lidar: LidarParams | None = None,
+    tp: TrackerParams | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """A UAV hovering at the origin (yaw per frame) sees obstacles at ``centres`` (obstacles,
     frames, 3); per frame and obstacle: the id of the confirmed track its cluster fed (-1:
@@ -57,8 +58,8 @@ def fly(
     lid, x = pack_lidar(lidar or LidarParams()), np.zeros(12)
     cw = cluster_work(n_obs * len(SURFACE))
     fp = farthest_pair_work(n_obs * len(SURFACE))
-    tracks = new_tracks(8, 16)
-    filt, params = tracker_filter(EstimatorParams(), PERIOD_S, False), pack_tracker(TrackerParams())
+    filt = tracker_filter(EstimatorParams(), PERIOD_S, False)  # Table 1's: x0 = 0, delay 5
+    tracks, params = new_tracks(8, 16, filt), pack_tracker(tp or TrackerParams())
     meas = np.empty((16, 4))
     ids = np.full((n_frames, n_obs), -1)
     seen, merged = np.zeros((n_frames, n_obs), bool), np.zeros((n_frames, n_obs), bool)
@@ -124,12 +125,13 @@ def test_leaving_and_reentering_the_field_of_view(away: int, same_id: bool) -> N
     """The UAV turns away (60 degrees of FoV) for ``away`` frames: a confirmed track coasts
     (eq 22) up to coast_frames = 5 frames unseen and takes the obstacle back; unseen for a
     sixth frame it is deleted, and the obstacle's next track gets a new id, confirmed within
-    3 frames of re-entry."""
+    3 frames of re-entry. The lone track is the paper's (``keep_last``, never deleted), so
+    the life cycle is tested with ``keep_last`` off."""
     n = 32
     a = straight((6.0, -3.0, 0.0), (0.0, 2.0, 0.0), n)
     yaw = np.zeros(n)
     yaw[15 : 15 + away] = np.pi / 2
-    ids, seen, _ = fly(a[None], yaw, LidarParams(hfov_deg=60.0))
+    ids, seen, _ = fly(a[None], yaw, LidarParams(hfov_deg=60.0), TrackerParams(keep_last=False))
     assert not seen[15 : 15 + away, 0].any() and seen[15 + away :, 0].all()
     before, back = ids[14, 0], ids[15 + away + 2 :, 0]
     assert before >= 0 and (back == back[0]).all() and back[0] >= 0
