@@ -22,14 +22,16 @@ from typing import Any
 import numba
 import numpy as np
 
+from hexavoid.estimation.tracker import TrackerParams
 from hexavoid.forking import usable_cores
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.jit import njit
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
+from hexavoid.perception.params import PerceptionParams
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
-from hexavoid.sim.frame import frame_step, perceive, sense
-from hexavoid.sim.inputs import frame_work, guidance_state, track_state
+from hexavoid.sim.frame import frame_step, observe
+from hexavoid.sim.inputs import frame_work, guidance_state, perception_state, tracker_state
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import load_scenario
 from hexavoid.sim.warmup import warm_up
@@ -86,9 +88,9 @@ def closed_loop(
 
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     """Wall times (frames, 2) of the sensing and of the perception + filter + guidance of each
-    of ``frames`` LiDAR frames (:func:`~hexavoid.sim.frame.sense`, then
-    :func:`~hexavoid.sim.frame.perceive` and :func:`~hexavoid.sim.frame.frame_step`, as the loop
-    runs them) on a cloud of ``n_points`` (see :data:`FRAME_CLOUD`)."""
+    of ``frames`` LiDAR frames (:func:`~hexavoid.sim.frame.observe`: sensing, clusters and
+    their spheres, then :func:`~hexavoid.sim.frame.frame_step`, as the loop runs them) on a
+    cloud of ``n_points`` (see :data:`FRAME_CLOUD`)."""
     surface = xyz_rows(sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points))))
     lp, gp = LidarParams(), GuidanceParams()
     lid = pack_lidar(lp)
@@ -96,17 +98,22 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     v_ned = velocity_ned(x)
     f_s = np.arange(frames) / frames
     centres = np.column_stack((5.5 - f_s, -0.3 + 0.2 * f_s, np.zeros(frames)))[None]
-    track = track_state(EstimatorParams(), lp.period_s, gp.exact_transition)
+    pp = PerceptionParams()
+    tracker = tracker_state(EstimatorParams(), TrackerParams(), pp.max_clusters, lp.period_s,
+                            gp.exact_transition, frames)  # fmt: skip
+    perception = perception_state(pp, frames)
     guidance = guidance_state(gp, np.zeros(3), 0.0)
     radii = np.array([1.0])
-    buf, fp_work = frame_work((surface,))
+    work = frame_work((surface,))
+    sighted = (np.empty((0, N_STATE)), np.empty((0, 20)), 0, np.empty((0, 1, 5)),
+               np.empty(0, np.int64))  # fmt: skip
     out = np.empty((frames, 2))
     for f in range(frames):
         t0 = time.perf_counter()
-        pts = sense(x, f, (surface,), centres, radii, lid, buf)
+        observe(x, f, 0, sighted, (surface,), centres, radii, lid, ENCLOSE_FARTHEST_PAIR,
+                perception, work)  # fmt: skip
         t1 = time.perf_counter()
-        seen, centre, radius = perceive(pts, ENCLOSE_FARTHEST_PAIR, fp_work)
-        frame_step(seen, centre, radius, x, v_ned, f * lp.period_s, track, guidance)
+        frame_step(f, x, v_ned, f * lp.period_s, perception, tracker, guidance)
         out[f] = t1 - t0, time.perf_counter() - t1
     return out
 

@@ -41,7 +41,12 @@ class Track:
     the estimate is the filter's prior); ``ready``: the filter-transient delay after it has
     passed (``estimator.delay_steps`` frames; the built-ins avoid only then).
     ``radius_max_m``: the running maximum of the measured radius; ``r_s_m`` = that + the
-    safety margin d_sm (eq 18), the radius to keep the UAV's centre out of.
+    safety margin d_sm (eq 18), the radius to keep the UAV's centre out of. ``track_id``: the
+    tracker's id (unique in a run, increasing; -1 for the prior shown before any track);
+    ``confirmed``: seen in M of its first N frames (``[tracker]``); ``used``: the built-ins
+    avoid it this frame (ready, and confirmed unless it is the only track); ``cluster``: the
+    index in the view's ``measured`` of the sphere that fed it this frame (-1: none, it
+    coasted).
     """
 
     estimate: np.ndarray
@@ -50,12 +55,16 @@ class Track:
     ready: bool
     radius_max_m: float
     r_s_m: float
+    track_id: int = -1
+    confirmed: bool = False
+    used: bool = False
+    cluster: int = -1
 
 
 @dataclass(frozen=True)
 class Sphere:
-    """This frame's measured sphere: the LiDAR's returned points' bounding sphere (or the
-    model of ``[guidance] bounding``), centre [m, NED], radius [m], from ``n_points``."""
+    """A measured sphere of this frame: one cluster's bounding sphere (or the model of
+    ``[guidance] bounding``), centre [m, NED], radius [m], from its ``n_points``."""
 
     centre_ned: np.ndarray
     radius_m: float
@@ -68,9 +77,10 @@ class View:
 
     ``r_ned`` [m], ``v_ned`` [m/s]: the UAV's position and velocity; ``euler_rad`` (3,):
     roll, pitch, yaw (phi, theta, psi) [rad], body 3-2-1 from NED; ``omega_body_radps`` (3,):
-    body rates p, q, r [rad/s]. ``goal_ned`` [m]. ``tracks``: one :class:`Track` per obstacle
-    track (one today: every returned point forms one cloud). ``measured``: the frame's
-    :class:`Sphere` per track, None for a track whose obstacle returned no point this frame.
+    body rates p, q, r [rad/s]. ``goal_ned`` [m]. ``tracks``: every live :class:`Track` of the
+    multi-target tracker, by id (with none live, the filter's prior, not started).
+    ``measured``: one :class:`Sphere` per cluster of this frame's points (``[perception]``),
+    ``(None,)`` when the LiDAR returned none.
     ``options``: the scenario's ``[guidance]`` section
     (:class:`~hexavoid.guidance.options.GuidanceParams`: ``safety_margin_m``,
     ``avoid_hold_s``, ...). ``kp_h_per_s`` and ``kz_per_s``: the controller's position gains

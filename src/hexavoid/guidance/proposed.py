@@ -32,7 +32,15 @@ from hexavoid.guidance.options import (
 )
 from hexavoid.jit import njit
 
-__all__ = ["predict_obstacle", "time_to_threat", "proposed_decision", "GOAL", "AVOID"]
+__all__ = [
+    "predict_obstacle",
+    "time_to_threat",
+    "most_imminent",
+    "proposed_decision",
+    "proposed_over",
+    "GOAL",
+    "AVOID",
+]
 
 GOAL, AVOID = 0, 1  # guidance modes
 
@@ -111,21 +119,56 @@ def _first_best(keep: np.ndarray, score: np.ndarray) -> int:
 
 
 @njit
+def most_imminent(r_uav: np.ndarray, v_uav: np.ndarray, X: np.ndarray, RS: np.ndarray,
+                  use: np.ndarray, horizon: float, step: float) -> tuple[int, float]:  # fmt: skip
+    """The threat ranking of issue 16: the track of ``X`` (K, 9) among those ``use`` marks
+    whose predicted violation of its r_s (``RS`` (K,)) comes first (:func:`time_to_threat`;
+    of equal times the first), and that t_a [s]; ``(-1, -1.0)`` when none threatens."""
+    best, t_best = -1, -1.0
+    for k in range(X.shape[0]):
+        if use[k]:
+            t = time_to_threat(r_uav, v_uav, X[k], RS[k], horizon, step)
+            if t >= 0.0 and (best < 0 or t < t_best):
+                best, t_best = k, t
+    return best, t_best
+
+
+@njit
 def proposed_decision(
     r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float, opts: np.ndarray
 ) -> tuple[int, np.ndarray, float]:
-    """Mode (GOAL or AVOID), aiming point [m, NED] and t_a [s] (-1 when no threat)."""
+    """Mode (GOAL or AVOID), aiming point [m, NED] and t_a [s] (-1 when no threat), against
+    one track (:func:`proposed_over` with it alone)."""
+    X = np.empty((1, 9))
+    for i in range(9):
+        X[0, i] = xhat[i]
+    mode, aim, t_a, _ = proposed_over(r_uav, v_uav, X, np.array([r_s]),
+                                      np.ones(1, dtype=np.bool_), opts)  # fmt: skip
+    return mode, aim, t_a
+
+
+@njit
+def proposed_over(
+    r_uav: np.ndarray, v_uav: np.ndarray, X: np.ndarray, RS: np.ndarray, use: np.ndarray,
+    opts: np.ndarray,
+) -> tuple[int, np.ndarray, float, int]:  # fmt: skip
+    """Mode (GOAL or AVOID), aiming point [m, NED], t_a [s] (-1 when no threat) and the
+    threat's row (-1: none) against the tracks ``X`` (K, 9) that ``use`` marks, of radii
+    ``RS`` (K,) [m]: the cone of the most imminent threat (:func:`most_imminent`), its
+    aiming points pruned against every such track's predicted spheres (the threat's over
+    (t_a, t_a + Delta t_p], any other's over [t_a, t_a + Delta t_p])."""
     aim = np.zeros(3)
-    t_a = time_to_threat(r_uav, v_uav, xhat, r_s, opts[G_DET_H], opts[G_DET_DT])
-    if t_a < 0.0:
-        return GOAL, aim, t_a
+    threat, t_a = most_imminent(r_uav, v_uav, X, RS, use, opts[G_DET_H], opts[G_DET_DT])
+    if threat < 0:
+        return GOAL, aim, t_a, threat
+    xhat, r_s = X[threat], RS[threat]
     # the cone from the UAV now (t_0) to the predicted sphere at t_a (Figure 4c)
     c_a = np.array(predict_obstacle(xhat, t_a))
     v_obs = np.array([xhat[1], xhat[4], xhat[7]])
     away = scaled3(v_obs, -1.0, 1.0)  # -v_obs
     c, rho, axis, inside = tangent_circle(r_uav, c_a, r_s, away)
     if inside and opts[G_INSIDE_GOAL] > 0.5:
-        return GOAL, aim, t_a
+        return GOAL, aim, t_a, threat
     speed_obs = norm3(v_obs)
     if inside and opts[G_INSIDE_ESCAPE] > 0.5 and speed_obs > 1e-9:
         # OPEN-POINTS 14, ours: circle of radius r_s about the predicted track's point nearest
@@ -142,21 +185,26 @@ def proposed_decision(
     n_p = int(round(opts[G_PRUNE_H] / opts[G_PRUNE_DT]))
     m = cands.shape[0]
     keep = np.ones(m, dtype=np.bool_)
-    clearance = np.empty(m)  # min distance to the predicted track, for OPEN-POINTS 15
+    clearance = np.empty(m)  # min distance to the predicted tracks, for OPEN-POINTS 15
     for k in range(m):
         clearance[k] = np.inf
-    for j in range(n_p + 1):
-        o = predict_obstacle(xhat, t_a + j * opts[G_PRUNE_DT])
-        for k in range(m):
-            d = math.sqrt(
-                (cands[k, 0] - o[0]) ** 2 + (cands[k, 1] - o[1]) ** 2 + (cands[k, 2] - o[2]) ** 2
-            )
-            clearance[k] = min(clearance[k], d)
-            if j > 0 and d < r_s:
-                keep[k] = False
+    for i in range(X.shape[0]):
+        if not use[i]:
+            continue
+        first = 1 if i == threat else 0  # the threat's cone touches its sphere at t_a
+        for j in range(n_p + 1):
+            o = predict_obstacle(X[i], t_a + j * opts[G_PRUNE_DT])
+            for k in range(m):
+                d = math.sqrt(
+                    (cands[k, 0] - o[0]) ** 2 + (cands[k, 1] - o[1]) ** 2
+                    + (cands[k, 2] - o[2]) ** 2
+                )  # fmt: skip
+                clearance[k] = min(clearance[k], d)
+                if j >= first and d < RS[i]:
+                    keep[k] = False
     if not _any(keep):
         if opts[G_PRUNED_GOAL] > 0.5:  # OPEN-POINTS 16
-            return GOAL, aim, t_a
+            return GOAL, aim, t_a, threat
         for k in range(m):
             keep[k] = True
     speed = norm3(v_uav)
@@ -166,4 +214,4 @@ def proposed_decision(
         best = _first_best(keep, np.zeros(m))
     else:  # OPEN-POINTS 15: the kept candidate farthest from the predicted track
         best = _first_best(keep, clearance)
-    return AVOID, cands[best].copy(), t_a
+    return AVOID, cands[best].copy(), t_a, threat

@@ -53,7 +53,8 @@ from hexavoid.guidance.robust_params import (
 )
 from hexavoid.jit import njit
 
-__all__ = ["predicted_gap", "goal_command", "robust_decision", "first_frame_estimate",
+__all__ = ["predicted_gap", "gap_over", "goal_command", "robust_decision", "robust_over",
+           "first_frame_estimate",
            "M_AVOIDING", "M_CHOICE", "M_DECIDED"]  # fmt: skip
 
 M_AVOIDING, M_CHOICE, M_DECIDED = (
@@ -201,23 +202,58 @@ def _score(k: int, p: np.ndarray) -> float:
 
 
 @njit
+def gap_over(r_uav: np.ndarray, v_uav: np.ndarray, far: np.ndarray, target_z: float,
+             X: np.ndarray, RS: np.ndarray, use: np.ndarray, p: np.ndarray,
+             stop_below: float = -math.inf) -> tuple[float, float]:  # fmt: skip
+    """:func:`predicted_gap` least over the tracks ``X`` (K, 9) that ``use`` marks, each with
+    its r_s (``RS`` (K,)): ``(gap, t)`` of the first track of the least gap; it stops at the
+    first gap below ``stop_below`` (then only that the least is below it is known)."""
+    best, t_best = math.inf, 0.0
+    for k in range(X.shape[0]):
+        if use[k]:
+            gap, t = predicted_gap(r_uav, v_uav, far, target_z, X[k], RS[k], p, stop_below)
+            if gap < best:
+                best, t_best = gap, t
+                if best < stop_below:
+                    break
+    return best, t_best
+
+
+@njit
 def _candidate_gap(k: int, r_uav: np.ndarray, v_uav: np.ndarray, psi_goal: float,
-                   goal_z: float, xhat: np.ndarray, r_s: float, p: np.ndarray,
-                   stop_below: float) -> float:  # fmt: skip
-    """:func:`predicted_gap` of candidate ``k`` (``3 heading + vertical``)."""
+                   goal_z: float, X: np.ndarray, RS: np.ndarray, use: np.ndarray,
+                   p: np.ndarray, stop_below: float) -> float:  # fmt: skip
+    """:func:`gap_over` of candidate ``k`` (``3 heading + vertical``)."""
     far = _far_point(r_uav, k // 3, psi_goal, p)
-    return predicted_gap(r_uav, v_uav, far, _target_z(k % 3, goal_z, p), xhat, r_s, p,
-                         stop_below)[0]  # fmt: skip
+    return gap_over(r_uav, v_uav, far, _target_z(k % 3, goal_z, p), X, RS, use, p,
+                    stop_below)[0]  # fmt: skip
 
 
 @njit
 def robust_decision(r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s: float,
                     goal: np.ndarray, memory: np.ndarray,
                     p: np.ndarray) -> tuple[int, np.ndarray]:  # fmt: skip
-    """Mode (GOAL or AVOID) and aiming point [m, NED]; updates ``memory``'s M_AVOIDING and
-    M_CHOICE (the candidate held, ``3 heading + vertical``; heading ``n_headings``: stop) and
-    M_DECIDED (frames decided: the first one assumes :func:`first_frame_estimate` when
-    R_PRIOR > 0 and the track's velocity is still its start's, zero).
+    """:func:`robust_over` against one track (its first frame decided: ``memory``)."""
+    X = np.empty((1, 9))
+    for i in range(9):
+        X[0, i] = xhat[i]
+    meta = np.zeros((1, 3))
+    return robust_over(r_uav, v_uav, X, np.array([r_s]), np.ones(1, dtype=np.bool_), meta, -1,
+                       goal, memory, p)  # fmt: skip
+
+
+@njit
+def robust_over(r_uav: np.ndarray, v_uav: np.ndarray, X: np.ndarray, RS: np.ndarray,
+                use: np.ndarray, meta: np.ndarray, delay: int, goal: np.ndarray,
+                memory: np.ndarray, p: np.ndarray) -> tuple[int, np.ndarray]:  # fmt: skip
+    """Mode (GOAL or AVOID) and aiming point [m, NED] keeping clear of every track of ``X``
+    (K, 9) that ``use`` marks (r_s ``RS`` (K,); ``meta`` (K, 3) their track.py meta, ``delay``
+    the frames before a track is ready): every predicted gap is the least over them
+    (:func:`gap_over`). Updates ``memory``'s M_AVOIDING and M_CHOICE (the candidate held,
+    ``3 heading + vertical``; heading ``n_headings``: stop) and M_DECIDED (frames decided).
+    When R_PRIOR > 0, a track whose velocity is still its start's (zero) in the first frame
+    decided, or in its own first frame ready (``meta``'s frames == ``delay``), is taken as
+    :func:`first_frame_estimate`.
 
     The escape flown is the clear candidate (predicted gap >= buffer_m) of most progress
     (:func:`_score`; of equal scores the lowest ``k``), or the held one while it is clear and
@@ -225,11 +261,18 @@ def robust_decision(r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s:
     predicted in order of score and only until the first clear one, each only until its gap
     falls below the buffer; all of them, whole, only when none is clear."""
     buffer = p[R_BUFFER]
-    if memory[M_DECIDED] == 0.0 and p[R_PRIOR] > 0.0 and xhat[1] == 0.0 and xhat[4] == 0.0 \
-            and xhat[7] == 0.0:  # fmt: skip
-        xhat = first_frame_estimate(r_uav, xhat, p[R_PRIOR])
+    if p[R_PRIOR] > 0.0:
+        copied = False
+        for k in range(X.shape[0]):
+            if use[k] and X[k, 1] == 0.0 and X[k, 4] == 0.0 and X[k, 7] == 0.0 and (
+                    memory[M_DECIDED] == 0.0 or meta[k, 1] == delay):  # fmt: skip
+                if not copied:
+                    X, copied = X.copy(), True
+                prior = first_frame_estimate(r_uav, X[k], p[R_PRIOR])
+                for i in range(9):
+                    X[k, i] = prior[i]
     memory[M_DECIDED] += 1.0
-    g_gap, g_t = predicted_gap(r_uav, v_uav, goal, goal[2], xhat, r_s, p, buffer)
+    g_gap, g_t = gap_over(r_uav, v_uav, goal, goal[2], X, RS, use, p, buffer)
     if memory[M_AVOIDING] > 0.0:
         if g_gap >= buffer and (g_t <= 0.0 or g_gap >= 3.0 * buffer):
             memory[M_AVOIDING] = 0.0
@@ -244,17 +287,17 @@ def robust_decision(r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray, r_s:
     held = int(memory[M_CHOICE]) if memory[M_AVOIDING] > 0.0 else -1
     best = -1
     for k in order:
-        if _candidate_gap(k, r_uav, v_uav, psi_goal, goal[2], xhat, r_s, p, buffer) >= buffer:
+        if _candidate_gap(k, r_uav, v_uav, psi_goal, goal[2], X, RS, use, p, buffer) >= buffer:
             best = k
             break
     if best >= 0 and held >= 0 and held != best and _score(held, p) >= _score(best, p) - 0.25 \
-            and _candidate_gap(held, r_uav, v_uav, psi_goal, goal[2], xhat, r_s, p,
+            and _candidate_gap(held, r_uav, v_uav, psi_goal, goal[2], X, RS, use, p,
                                buffer) >= buffer:  # fmt: skip
         best = held  # hysteresis: keep a clear choice
     if best < 0:
         most_gap = -math.inf
         for k in ids:
-            gap = _candidate_gap(k, r_uav, v_uav, psi_goal, goal[2], xhat, r_s, p, -math.inf)
+            gap = _candidate_gap(k, r_uav, v_uav, psi_goal, goal[2], X, RS, use, p, -math.inf)
             if gap > most_gap:
                 best, most_gap = k, gap
     memory[M_AVOIDING], memory[M_CHOICE] = 1.0, float(best)

@@ -95,16 +95,16 @@ def observation(view: View, n_tracks: int) -> np.ndarray:
     obs[3:6] = v
     obs[6:9] = _wrapped(view.euler_rad)
     obs[9:12] = view.omega_body_radps
-    started = [(t, m) for t, m in zip(view.tracks, view.measured, strict=True) if t.started]
+    started = [(t, t.cluster >= 0) for t in view.tracks if t.started]
     # nearest estimated centre first; the estimate is in eq 19's order [x, vx, ax, y, ...]
     started.sort(key=lambda tm: float(np.linalg.norm(tm[0].estimate[0::3] - r)))
-    for k, (track, sphere) in enumerate(started[:n_tracks]):
+    for k, (track, seen) in enumerate(started[:n_tracks]):
         e, s = track.estimate, OWN + k * SLOT
         obs[s : s + 3] = e[0::3] - r
         obs[s + 3 : s + 6] = e[1::3] - v
         obs[s + 6 : s + 9] = e[2::3]
         obs[s + 9] = track.r_s_m
-        obs[s + 10 : s + 13] = (1.0, float(track.ready), float(sphere is not None))
+        obs[s + 10 : s + 13] = (1.0, float(track.ready), float(seen))
     low, high = _bounds(n_tracks)
     obs[np.isnan(obs)] = 0.0  # a diverged state only
     return np.clip(obs, low, high).astype(np.float32)

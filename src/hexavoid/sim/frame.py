@@ -2,7 +2,8 @@
 (:func:`hexavoid.sim.loop.run_frames`) and the Python-driven one
 (:class:`hexavoid.sim.stepper.Stepper`), which call them in the same order:
 
-``observe`` (sense and perceive, or copy a sighting) -> ``track_frame`` (the filter) ->
+``observe`` (sense, cluster and measure a sphere a cluster, or copy a sighting) ->
+``track_frame`` (the multi-target tracker) ->
 a decision (``decide_builtin``, an entry point's ``decide_kernel`` or a plugin's) ->
 ``record_frame`` -> ``ends_at_goal`` (the stop rule) -> ``advance`` (the frame's 100 Hz steps,
 flown or copied from a nominal flight).
@@ -14,10 +15,19 @@ import math
 
 import numpy as np
 
-from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready, track_step
+from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready
+from hexavoid.estimation.tracker import (
+    CONFIRMED,
+    DELETED,
+    T_ID,
+    T_STATUS,
+    tracker_step,
+)
 from hexavoid.guidance.command import AVOID, GOAL, guidance_step, yaw_command
 from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
 from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.perception.cluster_spheres import measure_clusters
+from hexavoid.perception.clusters import clusters_into
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
@@ -31,9 +41,15 @@ from hexavoid.sim.trace import (
     FRAME_R_S,
 )
 
-__all__ = ["sense", "perceive", "observe", "track_frame", "decide_builtin", "decide_kernel",
-           "frame_step",
-           "record_frame", "ends_at_goal", "advance"]  # fmt: skip
+__all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
+           "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
+           "advance", "S_POINTS", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_R_S", "TL_USED",
+           "TL_EST", "TRACK_LOG_COLUMNS"]  # fmt: skip
+
+S_POINTS = 4  # the column of a measured sphere's point count (after cx, cy, cz, r)
+# a frame's row of each track slot in the track log (NaN: a free slot)
+TL_ID, TL_STATUS, TL_CLUSTER, TL_R_S, TL_USED, TL_EST = 0, 1, 2, 3, 4, 5
+TRACK_LOG_COLUMNS = TL_EST + 9
 
 
 @njit
@@ -83,69 +99,132 @@ def _same_state(x: np.ndarray, states: np.ndarray, k: int) -> bool:
 def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
     """Whether ``sighted`` (a :class:`~hexavoid.sim.inputs.Sighting`'s frames) started frame
     ``f`` (first step ``k0``) in the state ``x``, and so saw what this run sees in it."""
-    states, _, n_frames = sighted
+    states, _, n_frames = sighted[0], sighted[1], sighted[2]
     return f < n_frames and _same_state(x, states, k0)
 
 
 @njit
 def observe(
     x: np.ndarray, f: int, k0: int, sighted: tuple, surfaces: tuple, centres: np.ndarray,
-    radii: np.ndarray, lid: np.ndarray, enclose: int, work: tuple,
-) -> tuple[int, bool, np.ndarray, float]:  # fmt: skip
-    """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: ``(n_points,
-    seen, centre [m, NED], radius [m])``, copied from ``sighted`` when it started the frame in
-    the same state, else sensed and perceived."""
+    radii: np.ndarray, lid: np.ndarray, enclose: int, perception: tuple, work: tuple,
+) -> int:  # fmt: skip
+    """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: returns the
+    number of points and writes row ``f`` of ``perception`` (a
+    :class:`~hexavoid.sim.inputs.Perception`): the clusters' spheres ``[cx, cy, cz, r,
+    points]`` (:func:`~hexavoid.perception.clusters.clusters_into`, then
+    :func:`~hexavoid.perception.cluster_spheres.measure_clusters` by the model ``enclose``)
+    and their number; copied from ``sighted`` when it started the frame in the same state."""
+    tol_m, min_points, spheres, n_spheres = perception
     if _seen_before(sighted, f, k0, x):
-        saw = sighted[1][f]
-        n_seen = int(saw[FRAME_N_VISIBLE])
-        if n_seen > 0:
-            return n_seen, True, saw[FRAME_MEAS : FRAME_MEAS + 3].copy(), saw[FRAME_MEAS_R]
-        return n_seen, False, np.zeros(3), 0.0
+        n = sighted[4][f]
+        for c in range(n):
+            copy_into(spheres[f, c], sighted[3][f, c])
+        n_spheres[f] = n
+        return int(sighted[1][f, FRAME_N_VISIBLE])
     pts = sense(x, f, surfaces, centres, radii, lid, work[0])
-    seen, centre, radius = perceive(pts, enclose, work[1])
-    return pts.shape[0], seen, centre, radius
+    n = 0
+    if pts.shape[0] > 0:
+        cw = work[2]
+        n = measure_clusters(cw, clusters_into(pts, tol_m, min_points, cw), enclose, work[1],
+                             spheres[f])  # fmt: skip
+        for c in range(n):
+            spheres[f, c, S_POINTS] = cw.starts[c + 1] - cw.starts[c]
+    n_spheres[f] = n
+    return pts.shape[0]
 
 
 @njit
-def track_frame(seen: bool, centre: np.ndarray, radius: float, track: tuple) -> None:
-    """Advance the track (the ``track`` tuple of :func:`~hexavoid.sim.inputs.track_state`)
-    one frame with this frame's measurement."""
-    xh, P, meta, F, Q, R, period_s, init_first, update_first, _, predict = track
-    track_step(xh, P, meta, centre, seen, radius, F, Q, R, period_s, init_first, update_first,
-               predict)  # fmt: skip
+def usable(tracker: tuple) -> None:
+    """Mark in ``tracker.use`` the tracks guidance may use: live and ready (``track_ready``:
+    the filter's delay after its start), and confirmed unless it is the only live track (the
+    paper's single track is used once ready, whatever its M-of-N status)."""
+    t, delay, use = tracker[0], tracker[1][9], tracker[3]
+    n_live = 0
+    for k in range(t.info.shape[0]):
+        if t.info[k, T_STATUS] != DELETED:
+            n_live += 1
+    for k in range(t.info.shape[0]):
+        status = t.info[k, T_STATUS]
+        use[k] = (status != DELETED and track_ready(t.meta[k], delay)
+                  and (status == CONFIRMED or n_live == 1))  # fmt: skip
+
+
+@njit
+def primary_track(tracker: tuple) -> int:
+    """The slot of the live track of the least id (the oldest): the one the frame's row
+    records, an entry point's kernel sees and the yaw of a plugin's decision faces; -1 when
+    none is live."""
+    t = tracker[0]
+    best = -1
+    for k in range(t.info.shape[0]):
+        if t.info[k, T_STATUS] != DELETED and (best < 0 or t.info[k, T_ID] < t.info[best, T_ID]):
+            best = k
+    return best
+
+
+@njit
+def track_frame(f: int, perception: tuple, tracker: tuple) -> None:
+    """Advance the tracker (``tracker``, a :class:`~hexavoid.sim.inputs.TrackerInputs`) one
+    frame with row ``f`` of ``perception``'s spheres, mark the tracks guidance may use
+    (:func:`usable`) and write the frame's rows of the track log."""
+    spheres, n = perception[2][f], perception[3][f]
+    t, filt, params, use, log = tracker
+    tracker_step(spheres, n, t, filt, params)
+    usable(tracker)
+    for k in range(t.info.shape[0]):
+        if t.info[k, T_STATUS] != DELETED:
+            row = log[f, k]
+            row[TL_ID], row[TL_STATUS] = t.info[k, T_ID], t.info[k, T_STATUS]
+            row[TL_CLUSTER], row[TL_USED] = -1.0, 1.0 if use[k] else 0.0
+            for j in range(n):
+                if t.assoc[j] == k:
+                    row[TL_CLUSTER] = j
+            row[TL_R_S] = t.meta[k, M_RADIUS]
+            copy_into(row[TL_EST : TL_EST + 9], t.x[k])
 
 
 @njit
 def decide_builtin(
-    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
-    track: tuple, guidance: tuple,
+    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: tuple, tracker: tuple,
+    guidance: tuple,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
-    """The built-in algorithm's decision (``guidance``'s code) on the tracked frame:
+    """The built-in algorithm's decision (``guidance``'s code) on the tracked frame ``f``:
     ``(mode, r_cmd_ned, psi_cmd)``."""
-    xh, meta, delay = track[0], track[2], track[9]
+    t, delay, use = tracker[0], tracker[1][9], tracker[3]
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
     return guidance_step(
-        algorithm, t_s, x[0:3], v_ned, xh, track_ready(meta, delay), meta[M_RADIUS],
-        seen, centre, radius, d_sm, hold_s, opts, goal, memory,
+        algorithm, t_s, x[0:3], v_ned, t.x, t.meta, use, delay, perception[2][f],
+        perception[3][f], d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip
 
 
 @njit
 def decide_kernel(
-    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
-    track: tuple, guidance: tuple, kernel: tuple,
+    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: tuple, tracker: tuple,
+    guidance: tuple, kernel: tuple,
 ) -> tuple[int, np.ndarray, float, bool]:  # fmt: skip
-    """An entry point's decision on the tracked frame (``kernel`` = (decide, memory):
+    """An entry point's decision on the tracked frame ``f`` (``kernel`` = (decide, memory):
     :mod:`hexavoid.guidance.kernel`): ``(mode, r_cmd_ned, psi_cmd, valid)``, the yaw by
     hexavoid's rule (facing the track's estimate while avoiding). ``decide`` gets copies of
-    the state, track and measurement; ``valid`` is False when it returned a mode other than
-    GOAL (0) or AVOID (1), or an aiming point other than 3 finite floats."""
+    the state, of the primary track (:func:`primary_track`; the prior, not ready, when none is
+    live) and of the first cluster's sphere; ``valid`` is False when it returned a mode other
+    than GOAL (0) or AVOID (1), or an aiming point other than 3 finite floats."""
     decide, kernel_memory = kernel
-    xh, P, meta, delay = track[0], track[1], track[2], track[9]
+    t, filt = tracker[0], tracker[1]
     goal, d_sm, memory = guidance[2], guidance[3], guidance[5]
-    mode, aim = decide(t_s, x[0:3].copy(), v_ned.copy(), xh.copy(), P.copy(),
-                       track_ready(meta, delay), meta[M_RADIUS] + d_sm, seen, centre.copy(),
-                       radius, goal.copy(), kernel_memory)  # fmt: skip
+    k = primary_track(tracker)
+    if k >= 0:
+        xh, P, ready, radius_max = t.x[k], t.P[k], track_ready(t.meta[k], filt[9]), t.meta[k, 2]
+    else:
+        xh, P, ready, radius_max = filt[3], filt[4], False, 0.0
+    n = perception[3][f]
+    centre, radius = np.zeros(3), 0.0
+    if n > 0:
+        sphere = perception[2][f, 0]
+        centre[0], centre[1], centre[2], radius = sphere[0], sphere[1], sphere[2], sphere[3]
+    mode, aim = decide(t_s, x[0:3].copy(), v_ned.copy(), xh.copy(), P.copy(), ready,
+                       radius_max + d_sm, n > 0, centre, radius, goal.copy(),
+                       kernel_memory)  # fmt: skip
     r_cmd = np.zeros(3)
     if (mode != GOAL and mode != AVOID) or aim.shape[0] != 3:
         return mode, r_cmd, 0.0, False
@@ -153,37 +232,40 @@ def decide_kernel(
         if not math.isfinite(aim[i]):
             return mode, r_cmd, 0.0, False
         r_cmd[i] = aim[i]
-    facing = mode == AVOID and meta[M_STARTED] > 0.0
+    facing = mode == AVOID and k >= 0
     return mode, r_cmd, yaw_command(mode, facing, xh[0], xh[3], x[0:3], goal, memory), True
 
 
 @njit
 def frame_step(
-    seen: bool, centre: np.ndarray, radius: float, x: np.ndarray, v_ned: np.ndarray, t_s: float,
-    track: tuple, guidance: tuple,
+    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: tuple, tracker: tuple,
+    guidance: tuple,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
-    """One LiDAR frame after perception (:func:`perceive`): estimate, decide. Returns the
+    """One LiDAR frame ``f`` after perception (:func:`observe`): track, decide. Returns the
     guidance mode, r_cmd_ned and psi_cmd."""
-    track_frame(seen, centre, radius, track)
-    return decide_builtin(seen, centre, radius, x, v_ned, t_s, track, guidance)
+    track_frame(f, perception, tracker)
+    return decide_builtin(f, x, v_ned, t_s, perception, tracker, guidance)
 
 
 @njit
 def record_frame(
-    row: np.ndarray, mode: int, r_cmd: np.ndarray, psi_cmd: float, n_seen: int, seen: bool,
-    centre: np.ndarray, radius: float, track: tuple, safety_margin_m: float,
+    row: np.ndarray, mode: int, r_cmd: np.ndarray, psi_cmd: float, n_seen: int, f: int,
+    perception: tuple, tracker: tuple, safety_margin_m: float,
 ) -> None:  # fmt: skip
     """Write the frame's row (:mod:`hexavoid.sim.trace`'s ``FRAME_*`` columns): the command,
-    the estimate and r_s once the track started, the measurement when points were seen."""
-    xh, meta = track[0], track[2]
+    the primary track's estimate and r_s (:func:`primary_track`, when one is live), the first
+    cluster's sphere when points were seen."""
     copy_into(row[FRAME_CMD : FRAME_CMD + 3], r_cmd)
     row[FRAME_CMD + 3] = psi_cmd
-    if meta[M_STARTED] > 0.0:
-        copy_into(row[FRAME_EST:FRAME_MEAS], xh)
-        row[FRAME_R_S] = meta[M_RADIUS] + safety_margin_m
-    if seen:
-        copy_into(row[FRAME_MEAS : FRAME_MEAS + 3], centre)
-        row[FRAME_MEAS_R] = radius
+    k = primary_track(tracker)
+    t = tracker[0]
+    if k >= 0 and t.meta[k, M_STARTED] > 0.0:
+        copy_into(row[FRAME_EST:FRAME_MEAS], t.x[k])
+        row[FRAME_R_S] = t.meta[k, M_RADIUS] + safety_margin_m
+    if perception[3][f] > 0:
+        sphere = perception[2][f, 0]
+        copy_into(row[FRAME_MEAS : FRAME_MEAS + 3], sphere[0:3])
+        row[FRAME_MEAS_R] = sphere[3]
     row[FRAME_N_VISIBLE], row[FRAME_MODE] = n_seen, mode
 
 

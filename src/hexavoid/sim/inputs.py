@@ -11,7 +11,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hexavoid.estimation.track import Track
+from hexavoid.estimation.tracker import (
+    TrackerParams,
+    TrackFilter,
+    Tracks,
+    new_tracks,
+    pack_tracker,
+    tracker_filter,
+)
 from hexavoid.guidance.command import algorithm_code, new_memory
 from hexavoid.guidance.kernel import KERNEL_MEMORY, NO_KERNEL, checked_kernel
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
@@ -19,6 +26,8 @@ from hexavoid.guidance.registry import entry
 from hexavoid.guidance.robust_params import pack_robust, robust_estimator
 from hexavoid.params import EstimatorParams
 from hexavoid.perception.bounding import ENCLOSE_ALL, ENCLOSE_FARTHEST_PAIR, farthest_pair_work
+from hexavoid.perception.clusters import cluster_work
+from hexavoid.perception.params import PerceptionParams
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
 from hexavoid.sim.scenario import Scenario
@@ -32,7 +41,10 @@ __all__ = [
     "World",
     "build_world",
     "frame_work",
-    "track_state",
+    "Perception",
+    "perception_state",
+    "TrackerInputs",
+    "tracker_state",
     "guidance_state",
     "kernel_state",
     "LoopInputs",
@@ -82,20 +94,52 @@ def build_world(sc: Scenario) -> World:
 
 
 def frame_work(surfaces: tuple) -> tuple:
-    """The scratch space of a frame, allocated once a run: for the LiDAR test
+    """The scratch space of a frame, allocated once a world: for the LiDAR test
     (:func:`~hexavoid.sim.frame.sense`) room for every point of the ``surfaces`` (each (3, n))
-    and a flag for each, and the farthest-pair search's arrays for as many points
-    (:func:`~hexavoid.sim.frame.frame_step`)."""
+    and a flag for each, the farthest-pair search's arrays for as many points, and the
+    clustering's (:func:`~hexavoid.perception.clusters.cluster_work`)."""
     n = max(1, sum(s.shape[1] for s in surfaces))
-    return (np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n)
+    return (np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n), cluster_work(n)
 
 
-def track_state(ep: EstimatorParams, period_s: float, exact_transition: bool) -> tuple:
-    """The ``track`` tuple of the frame step: a fresh filter of Table 1's settings."""
-    tr = Track(ep, period_s, exact_transition)
-    init_at_first = ep.init == "first_measurement"
-    return (tr.x, tr.P, tr.meta, tr.F, tr.Q, tr.R, period_s, init_at_first,
-            ep.update_on_first_detection, ep.delay_steps, ep.unseen == "predict")  # fmt: skip
+class Perception(NamedTuple):
+    """The ``perception`` argument of the loop: the clustering's settings and, per frame, the
+    measured spheres of its clusters (:func:`~hexavoid.sim.frame.observe`)."""
+
+    tol_m: float  # [m] points this close join one cluster
+    min_points: int  # a smaller component is noise
+    spheres: np.ndarray  # output (frames, C, 5): [cx, cy, cz, r, points] [m, NED] a cluster
+    n_spheres: np.ndarray  # output (frames,) int64: the clusters measured (at most C)
+
+
+def perception_state(pp: PerceptionParams, n_frames: int) -> Perception:
+    """The ``perception`` argument for ``n_frames`` frames."""
+    return Perception(float(pp.cluster_tol_m), int(pp.min_points),
+                      np.full((n_frames, pp.max_clusters, 5), np.nan),
+                      np.zeros(n_frames, np.int64))  # fmt: skip
+
+
+class TrackerInputs(NamedTuple):
+    """The ``tracker`` argument of the loop: the multi-target tracker's state and settings
+    (:mod:`hexavoid.estimation.tracker`), the tracks guidance may use this frame and the log."""
+
+    tracks: Tracks  # K slots, each with track.py's arrays (the paper's filter)
+    filt: TrackFilter  # every track's filter and life cycle, from the algorithm's estimator
+    params: np.ndarray  # pack_tracker
+    use: np.ndarray  # (K,) bool: the tracks guidance may use (sim.frame.usable)
+    log: np.ndarray  # output (frames, K, TRACK_LOG_COLUMNS): each live slot's row a frame
+
+
+def tracker_state(ep: EstimatorParams, tp: TrackerParams, max_clusters: int, period_s: float,
+                  exact_transition: bool, n_frames: int) -> TrackerInputs:  # fmt: skip
+    """The ``tracker`` argument: ``tp.capacity`` empty slots (each at ``ep``'s prior) for up
+    to ``max_clusters`` clusters a frame, for ``n_frames`` frames."""
+    from hexavoid.sim.frame import TRACK_LOG_COLUMNS  # the frame's stages import this module
+
+    filt = tracker_filter(ep, period_s, exact_transition)
+    return TrackerInputs(new_tracks(tp.capacity, max_clusters, filt), filt, pack_tracker(tp),
+                         np.zeros(tp.capacity, np.bool_),
+                         np.full((n_frames, tp.capacity, TRACK_LOG_COLUMNS), np.nan))  # fmt: skip
 
 
 def guidance_state(
@@ -142,7 +186,8 @@ class LoopInputs(NamedTuple):
     velocities: np.ndarray
     radii: np.ndarray
     enclose: int
-    track: tuple
+    perception: Perception
+    tracker: TrackerInputs
     guidance: tuple
     kernel: tuple  # (decide, memory): guidance.kernel
     stop: tuple
@@ -180,14 +225,14 @@ class Sighting(NamedTuple):
     algorithm on the same encounter sees the same in every frame it starts in the same state
     (:func:`~hexavoid.sim.loop.simulate_sighted`)."""
 
-    flight: tuple  # the ``sighted`` argument of run_frames: (states, frames, n_frames)
+    flight: tuple  # ``sighted`` of run_frames: (states, frames, n_frames, spheres, n_spheres)
     world: World
     depends_on: tuple  # the obstacles, the LiDAR, the bounding and the frame times
 
 
 def _sighting_dependencies(sc: Scenario) -> tuple:
-    return (sc.obstacles, sc.lidar, enclose_code(sc.guidance), sc.controller.dt_s,
-            sc.steps_per_frame, sc.n_steps)  # fmt: skip
+    return (sc.obstacles, sc.lidar, enclose_code(sc.guidance), sc.perception,
+            sc.controller.dt_s, sc.steps_per_frame, sc.n_steps)  # fmt: skip
 
 
 def sighting_key(sc: Scenario) -> tuple:
@@ -199,12 +244,15 @@ def sighting_key(sc: Scenario) -> tuple:
 def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> Sighting:
     """The frames that ``run_frames`` flew into ``inputs`` (``k_end`` steps), as a sighting."""
     n_frames = -(-k_end // inputs.spf)  # the frame a run stopped in was sensed too
-    return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc))
+    p = inputs.perception
+    return Sighting((inputs.states, inputs.frames, n_frames, p.spheres, p.n_spheres), world,
+                    _sighting_dependencies(sc))  # fmt: skip
 
 
 _NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
                np.empty((0, FRAME_COLUMNS)), 0)  # fmt: skip
-_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0)
+_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0, np.empty((0, 1, 5)),
+                np.empty(0, np.int64))  # fmt: skip
 
 
 def flight_params(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -239,8 +287,10 @@ def loop_inputs(
         x, spf, dt, vehicle, pack_lidar(sc.lidar), world.surfaces,
         world.centres, world.velocities, world.radii,
         enclose_code(gp),
-        track_state(robust_estimator(gp.robust) if robust else sc.estimator, sc.lidar.period_s,
-                    gp.exact_transition),
+        perception_state(sc.perception, n_frames),
+        tracker_state(robust_estimator(gp.robust) if robust else sc.estimator, sc.tracker,
+                      sc.perception.max_clusters, sc.lidar.period_s, gp.exact_transition,
+                      n_frames),
         guidance_state(gp, np.array(sc.uav.goal_ned_m), x[8],
                        pack_robust(gp.robust, sc.controller, sc.vehicle, sc.lidar,
                                    gp.speed_limit_mps) if robust else None),

@@ -63,39 +63,41 @@ RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED, RUN_KERNEL_REFUSED = 0, 1, 2, 3
 def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
-    track: tuple, guidance: tuple, kernel: tuple, stop: tuple, nominal: tuple, sighted: tuple,
+    perception: tuple, tracker: tuple, guidance: tuple, kernel: tuple, stop: tuple,
+    nominal: tuple, sighted: tuple,
     states: np.ndarray, wrenches: np.ndarray, velocities_ned: np.ndarray, frames: np.ndarray,
     work: tuple,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
-    ``vehicle`` = (veh, ctl, B, B_pinv); ``track`` = (x, P, meta, F, Q, R, period_s,
-    init_at_first, update_at_first, delay_steps); ``guidance`` = (algorithm, opts, goal,
+    ``vehicle`` = (veh, ctl, B, B_pinv); ``perception`` a
+    :class:`~hexavoid.sim.inputs.Perception`, ``tracker`` a
+    :class:`~hexavoid.sim.inputs.TrackerInputs`; ``guidance`` = (algorithm, opts, goal,
     safety_margin_m, hold_s, memory); ``kernel`` = (decide, memory) of an entry point
     (:mod:`hexavoid.guidance.kernel`; called when ``algorithm`` is ``A_KERNEL``; an invalid
     decision ends the run with ``RUN_KERNEL_REFUSED`` at its frame's first step);
     ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
     ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
     (n_frames 0: none);
-    ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`.
+    ``sighted`` = (states, frames, n_frames, spheres, n_spheres) of a
+    :class:`~hexavoid.sim.inputs.Sighting`.
     """
     goal, d_sm = guidance[2], guidance[3]
     for f in range(frames.shape[0]):
         k0 = f * spf
         t_s = k0 * dt
         v_ned = velocity_ned(x)
-        n_seen, seen, centre, radius = observe(x, f, k0, sighted, surfaces, centres, radii, lid,
-                                               enclose, work)  # fmt: skip
+        n_seen = observe(x, f, k0, sighted, surfaces, centres, radii, lid, enclose, perception,
+                         work)  # fmt: skip
         if guidance[0] == A_KERNEL:
-            track_frame(seen, centre, radius, track)
-            mode, r_cmd, psi_cmd, valid = decide_kernel(seen, centre, radius, x, v_ned, t_s,
-                                                        track, guidance, kernel)  # fmt: skip
+            track_frame(f, perception, tracker)
+            mode, r_cmd, psi_cmd, valid = decide_kernel(f, x, v_ned, t_s, perception, tracker,
+                                                        guidance, kernel)  # fmt: skip
             if not valid:
                 return RUN_KERNEL_REFUSED, k0
         else:
-            mode, r_cmd, psi_cmd = frame_step(seen, centre, radius, x, v_ned, t_s, track,
-                                              guidance)  # fmt: skip
-        record_frame(frames[f], mode, r_cmd, psi_cmd, n_seen, seen, centre, radius, track, d_sm)
+            mode, r_cmd, psi_cmd = frame_step(f, x, v_ned, t_s, perception, tracker, guidance)
+        record_frame(frames[f], mode, r_cmd, psi_cmd, n_seen, f, perception, tracker, d_sm)
         if ends_at_goal(stop, mode, f, k0, x, v_ned, goal, centres, velocities, states, wrenches,
                         velocities_ned):  # fmt: skip
             return RUN_GOAL_REACHED, k0 + 1

@@ -16,8 +16,10 @@ from typing import Any, TypeVar
 from pydantic import Field, ValidationError, model_validator
 
 from hexavoid.errors import UserError, elide
+from hexavoid.estimation.tracker import TrackerParams
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, VehicleParams
+from hexavoid.perception.params import PerceptionParams
 from hexavoid.sim.budget import check_scenario
 from hexavoid.validation import (
     Model,
@@ -76,6 +78,8 @@ class Scenario(Model):
     lidar: LidarParams = LidarParams()
     estimator: EstimatorParams = EstimatorParams()
     guidance: GuidanceParams = GuidanceParams()
+    perception: PerceptionParams = PerceptionParams()  # clusters (issue 16)
+    tracker: TrackerParams = TrackerParams()  # the multi-target tracker (issue 16)
 
     @model_validator(mode="after")
     def _rates_nest(self) -> Scenario:

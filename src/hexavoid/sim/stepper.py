@@ -23,16 +23,19 @@ from typing import Any
 import numpy as np
 
 from hexavoid.estimation.track import M_RADIUS, M_STARTED, track_ready
+from hexavoid.estimation.tracker import CONFIRMED, DELETED, T_ID, T_STATUS
 from hexavoid.guidance.command import AVOID, yaw_command
 from hexavoid.guidance.contract import Decision, Mode, PluginError, Sphere, Track, View
 from hexavoid.guidance.kernel import KERNEL_MEMORY
 from hexavoid.guidance.plugin import as_plugin, command_of, decide
 from hexavoid.guidance.registry import NONE, entry
 from hexavoid.sim.frame import (
+    S_POINTS,
     advance,
     decide_builtin,
     ends_at_goal,
     observe,
+    primary_track,
     record_frame,
     track_frame,
 )
@@ -81,7 +84,7 @@ class Stepper:
         self._notes = start_notes(self._world, self._in)
         self._x = self._in.x
         self._f = 0
-        self._seen: tuple[int, bool, np.ndarray, float] | None = None
+        self._seen: int | None = None  # this frame's points, once sensed and tracked
         self._end: tuple[int, int] | None = None
         self._flown: tuple[int, int] | None = None  # the steps [k0, k1) the last frame recorded
         ctl = self._in.vehicle[1]
@@ -105,42 +108,57 @@ class Stepper:
         """The frame the next :meth:`step` flies."""
         return self._f
 
-    def _observed(self) -> tuple[int, bool, np.ndarray, float]:
-        """This frame's measurement, sensed and tracked once."""
+    def _observed(self) -> int:
+        """This frame's number of points, sensed and tracked once."""
         if self._end is not None:
             raise RuntimeError("the run has ended")
         if self._seen is None:
             a, f = self._in, self._f
             self._seen = observe(self._x, f, f * a.spf, a.sighted, a.surfaces, a.centres,
-                                 a.radii, a.lid, a.enclose, a.work)  # fmt: skip
-            _, seen, centre, radius = self._seen
-            track_frame(seen, centre, radius, a.track)
+                                 a.radii, a.lid, a.enclose, a.perception, a.work)  # fmt: skip
+            track_frame(f, a.perception, a.tracker)
         return self._seen
 
     def observe(self) -> View:
         """Sense, perceive and track this frame (once, however often called) and return what
         guidance may see of it (:class:`~hexavoid.guidance.contract.View`)."""
-        n_seen, seen, centre, radius = self._observed()
-        return self._view(Sphere(_frozen(centre), float(radius), int(n_seen)) if seen else None)
+        self._observed()
+        p, f = self._in.perception, self._f
+        spheres = tuple(Sphere(_frozen(p.spheres[f, c, 0:3]), float(p.spheres[f, c, 3]),
+                               int(p.spheres[f, c, S_POINTS]))
+                        for c in range(int(p.n_spheres[f])))  # fmt: skip
+        return self._view(spheres or (None,))
 
     def known(self) -> View:
         """What guidance knows now, without sensing a frame: the UAV's present state and the
         tracks as last updated, with no measurement (``measured`` all None). Also after the
         run has ended (its last state: a gym environment's final observation)."""
-        return self._view(None)
+        return self._view((None,))
 
-    def _view(self, sphere: Sphere | None) -> View:
+    def _view(self, spheres: tuple[Sphere | None, ...]) -> View:
         a, x = self._in, self._x
-        xh, P, meta, delay = a.track[0], a.track[1], a.track[2], a.track[9]
+        t, filt, use = a.tracker.tracks, a.tracker.filt, a.tracker.use
         d_sm = a.guidance[3]
-        track = Track(_frozen(xh), _frozen(P), bool(meta[M_STARTED] > 0.0),
-                      bool(track_ready(meta, delay)), float(meta[M_RADIUS]),
-                      float(meta[M_RADIUS] + d_sm))  # fmt: skip
+        fed = np.full(t.info.shape[0], -1)
+        if spheres[0] is not None:
+            for j in range(len(spheres)):
+                if t.assoc[j] >= 0:
+                    fed[t.assoc[j]] = j
+        tracks = tuple(
+            Track(_frozen(t.x[k]), _frozen(t.P[k]), bool(t.meta[k, M_STARTED] > 0.0),
+                  bool(track_ready(t.meta[k], filt.delay_steps)), float(t.meta[k, M_RADIUS]),
+                  float(t.meta[k, M_RADIUS] + d_sm), int(t.info[k, T_ID]),
+                  bool(t.info[k, T_STATUS] == CONFIRMED), bool(use[k]), int(fed[k]))
+            for k in np.argsort(t.info[:, T_ID], kind="stable")
+            if t.info[k, T_STATUS] != DELETED
+        )  # fmt: skip
+        if not tracks:  # none live: the filter's prior, not started (as before the first one)
+            tracks = (Track(_frozen(filt.x0), _frozen(filt.P0), False, False, 0.0, 0.0 + d_sm),)
         return View(
             frame=self._f, t_s=self._t_s(), r_ned=_frozen(x[0:3]),
             v_ned=_frozen(velocity_ned(x)), euler_rad=_frozen(x[6:9]),
             omega_body_radps=_frozen(x[9:12]), goal_ned=_frozen(a.guidance[2]),
-            tracks=(track,), measured=(sphere,), options=self.scenario.guidance,
+            tracks=tracks, measured=spheres, options=self.scenario.guidance,
             kp_h_per_s=float(self._kp_h), kz_per_s=float(self._kz),
         )  # fmt: skip
 
@@ -153,9 +171,11 @@ class Stepper:
             decision = command_of(decision, self.algorithm,
                                   f"(frame {self._f}, t = {self._t_s():.2f} s)")  # fmt: skip
         mode, r_cmd, psi = decision
-        if psi != psi:  # NaN: hexavoid's rule, facing the first track's estimate
-            g, xh, meta = self._in.guidance, self._in.track[0], self._in.track[2]
-            facing = mode == AVOID and meta[M_STARTED] > 0.0
+        if psi != psi:  # NaN: hexavoid's rule, facing the primary track's estimate
+            g, tr = self._in.guidance, self._in.tracker
+            k = primary_track(tr)
+            xh = tr.tracks.x[max(k, 0)]
+            facing = mode == AVOID and k >= 0
             psi = yaw_command(mode, facing, xh[0], xh[3], self._x[0:3], g[2], g[5])
         self._fly(mode, r_cmd, psi)
 
@@ -163,13 +183,22 @@ class Stepper:
         """This frame's command by a compiled decision of the registry's
         :data:`~hexavoid.guidance.registry.KERNEL_SIGNATURE`, which keeps its state in
         ``memory`` (:data:`KERNEL_MEMORY` floats, zeros at the start)."""
-        _, seen, centre, radius = self._observed()
-        a, x = self._in, self._x
-        xh, P, meta, delay = a.track[0], a.track[1], a.track[2], a.track[9]
+        self._observed()
+        a, x, f = self._in, self._x, self._f
+        tr = a.tracker
+        k = primary_track(tr)
+        if k >= 0:
+            xh, P = tr.tracks.x[k], tr.tracks.P[k]
+            ready = track_ready(tr.tracks.meta[k], tr.filt.delay_steps)
+            radius_max = tr.tracks.meta[k, M_RADIUS]
+        else:
+            xh, P, ready, radius_max = tr.filt.x0, tr.filt.P0, False, 0.0
+        n = int(a.perception.n_spheres[f])
+        sphere = a.perception.spheres[f, 0] if n > 0 else np.zeros(5)
         try:
             mode, aim = kernel(self._t_s(), x[0:3].copy(), velocity_ned(x), xh.copy(), P.copy(),
-                               track_ready(meta, delay), meta[M_RADIUS] + a.guidance[3], seen,
-                               centre.copy(), radius, a.guidance[2].copy(), memory)  # fmt: skip
+                               ready, radius_max + a.guidance[3], n > 0, sphere[0:3].copy(),
+                               float(sphere[3]), a.guidance[2].copy(), memory)  # fmt: skip
         except Exception as err:
             raise PluginError(f"{self.algorithm} raised {type(err).__name__}: {err} "
                               f"(frame {self._f}, t = {self._t_s():.2f} s)") from err  # fmt: skip
@@ -181,16 +210,16 @@ class Stepper:
 
     def step_builtin(self) -> None:
         """Fly this frame as the scenario's built-in algorithm decides (as ``run_frames``)."""
-        _, seen, centre, radius = self._observed()
+        self._observed()
         a, x = self._in, self._x
-        self._fly(*decide_builtin(seen, centre, radius, x, velocity_ned(x), self._t_s(),
-                                  a.track, a.guidance))  # fmt: skip
+        self._fly(*decide_builtin(self._f, x, velocity_ned(x), self._t_s(), a.perception,
+                                  a.tracker, a.guidance))  # fmt: skip
 
     def _fly(self, mode: int, r_cmd: np.ndarray, psi_cmd: float) -> None:
-        n_seen, seen, centre, radius = self._observed()
+        n_seen = self._observed()
         a, x, f = self._in, self._x, self._f
         k0 = f * a.spf
-        record_frame(a.frames[f], mode, r_cmd, psi_cmd, n_seen, seen, centre, radius, a.track,
+        record_frame(a.frames[f], mode, r_cmd, psi_cmd, n_seen, f, a.perception, a.tracker,
                      a.guidance[3])  # fmt: skip
         self._seen = None
         self._flown = (k0, k0 + 1)

@@ -22,13 +22,12 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from hexavoid.estimation.track import track_step
+from hexavoid.estimation.tracker import tracker_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
-from hexavoid.perception.farthest_pair import farthest_pair_in
-from hexavoid.sim.frame import frame_step, sense
+from hexavoid.sim.frame import frame_step, observe
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.loop import result_of, run_frames, simulate
@@ -96,17 +95,18 @@ def compile_part(part: str) -> None:
     world = build_world(sc)
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
-    if part == "perception":  # perceive and the bounding sphere are inlined where called
-        farthest_pair_in(sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0]), a.work[1])
+    if part == "perception":
+        observe(x, 0, 0, a.sighted, a.surfaces, a.centres, a.radii, a.lid, a.enclose,
+                a.perception, a.work)  # fmt: skip
     elif part == "frame":
-        frame_step(True, centre, 1.0, x, velocity_ned(x), 0.0, a.track, a.guidance)
+        frame_step(0, x, velocity_ned(x), 0.0, a.perception, a.tracker, a.guidance)
     elif part == "decision":
-        xh, P, meta, F, Q, R, period_s, init_first, update_first, _, predict = a.track
-        track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first,
-                   predict)  # fmt: skip
+        tr, spheres = a.tracker, a.perception.spheres[0]
+        tracker_step(spheres, 0, tr.tracks, tr.filt, tr.params)
         algorithm, opts, goal, d_sm, hold_s, memory = a.guidance
-        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), xh, True, 1.0, True, centre,
-                      1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
+        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), tr.tracks.x, tr.tracks.meta,
+                      tr.use, tr.filt.delay_steps, spheres, 0, d_sm, hold_s, opts, goal,
+                      memory)  # fmt: skip
     else:
         veh, ctl, B, B_pinv = a.vehicle
         steps = slice(0, a.spf)
