@@ -105,8 +105,7 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     guidance = guidance_state(gp, np.zeros(3), 0.0)
     radii = np.array([1.0])
     work = frame_work((surface,))
-    sighted = (np.empty((0, N_STATE)), np.empty((0, 20)), 0, np.empty((0, 1, 5)),
-               np.empty(0, np.int64))  # fmt: skip
+    sighted = (np.empty((0, N_STATE)), np.empty((0, 20)), 0)
     out = np.empty((frames, 2))
     for f in range(frames):
         t0 = time.perf_counter()

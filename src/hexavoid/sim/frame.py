@@ -99,7 +99,7 @@ def _same_state(x: np.ndarray, states: np.ndarray, k: int) -> bool:
 def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
     """Whether ``sighted`` (a :class:`~hexavoid.sim.inputs.Sighting`'s frames) started frame
     ``f`` (first step ``k0``) in the state ``x``, and so saw what this run sees in it."""
-    states, _, n_frames = sighted[0], sighted[1], sighted[2]
+    states, _, n_frames = sighted
     return f < n_frames and _same_state(x, states, k0)
 
 
@@ -113,12 +113,13 @@ def observe(
     :class:`~hexavoid.sim.inputs.Perception`): the clusters' spheres ``[cx, cy, cz, r,
     points]`` (:func:`~hexavoid.perception.clusters.clusters_into`, then
     :func:`~hexavoid.perception.cluster_spheres.measure_clusters` by the model ``enclose``)
-    and their number; copied from ``sighted`` when it started the frame in the same state."""
-    tol_m, min_points, spheres, n_spheres = perception
+    and their number; copied from ``sighted`` (its spheres: ``perception.sighted``) when it
+    started the frame in the same state."""
+    tol_m, min_points, spheres, n_spheres, (seen_spheres, seen_n) = perception
     if _seen_before(sighted, f, k0, x):
-        n = sighted[4][f]
+        n = seen_n[f]
         for c in range(n):
-            copy_into(spheres[f, c], sighted[3][f, c])
+            copy_into(spheres[f, c], seen_spheres[f, c])
         n_spheres[f] = n
         return int(sighted[1][f, FRAME_N_VISIBLE])
     pts = sense(x, f, surfaces, centres, radii, lid, work[0])

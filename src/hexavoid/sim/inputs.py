@@ -110,13 +110,19 @@ class Perception(NamedTuple):
     min_points: int  # a smaller component is noise
     spheres: np.ndarray  # output (frames, C, 5): [cx, cy, cz, r, points] [m, NED] a cluster
     n_spheres: np.ndarray  # output (frames,) int64: the clusters measured (at most C)
+    sighted: tuple  # (spheres, n_spheres) of a sighting's run, copied with its frames
 
 
-def perception_state(pp: PerceptionParams, n_frames: int) -> Perception:
-    """The ``perception`` argument for ``n_frames`` frames."""
+_NO_SPHERES = (np.empty((0, 1, 5)), np.empty(0, np.int64))
+
+
+def perception_state(pp: PerceptionParams, n_frames: int,
+                     sighted: tuple = _NO_SPHERES) -> Perception:  # fmt: skip
+    """The ``perception`` argument for ``n_frames`` frames (``sighted``: a
+    :class:`Sighting`'s ``spheres``)."""
     return Perception(float(pp.cluster_tol_m), int(pp.min_points),
                       np.full((n_frames, pp.max_clusters, 5), np.nan),
-                      np.zeros(n_frames, np.int64))  # fmt: skip
+                      np.zeros(n_frames, np.int64), sighted)  # fmt: skip
 
 
 class TrackerInputs(NamedTuple):
@@ -225,9 +231,10 @@ class Sighting(NamedTuple):
     algorithm on the same encounter sees the same in every frame it starts in the same state
     (:func:`~hexavoid.sim.loop.simulate_sighted`)."""
 
-    flight: tuple  # ``sighted`` of run_frames: (states, frames, n_frames, spheres, n_spheres)
+    flight: tuple  # the ``sighted`` argument of run_frames: (states, frames, n_frames)
     world: World
     depends_on: tuple  # the obstacles, the LiDAR, the bounding and the frame times
+    spheres: tuple = _NO_SPHERES  # its clusters' spheres: Perception's (spheres, n_spheres)
 
 
 def _sighting_dependencies(sc: Scenario) -> tuple:
@@ -245,14 +252,13 @@ def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> S
     """The frames that ``run_frames`` flew into ``inputs`` (``k_end`` steps), as a sighting."""
     n_frames = -(-k_end // inputs.spf)  # the frame a run stopped in was sensed too
     p = inputs.perception
-    return Sighting((inputs.states, inputs.frames, n_frames, p.spheres, p.n_spheres), world,
-                    _sighting_dependencies(sc))  # fmt: skip
+    return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc),
+                    (p.spheres, p.n_spheres))  # fmt: skip
 
 
 _NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
                np.empty((0, FRAME_COLUMNS)), 0)  # fmt: skip
-_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0, np.empty((0, 1, 5)),
-                np.empty(0, np.int64))  # fmt: skip
+_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), 0)
 
 
 def flight_params(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -287,7 +293,8 @@ def loop_inputs(
         x, spf, dt, vehicle, pack_lidar(sc.lidar), world.surfaces,
         world.centres, world.velocities, world.radii,
         enclose_code(gp),
-        perception_state(sc.perception, n_frames),
+        perception_state(sc.perception, n_frames,
+                         _NO_SPHERES if sighting is None else sighting.spheres),
         tracker_state(robust_estimator(gp.robust) if robust else sc.estimator, sc.tracker,
                       sc.perception.max_clusters, sc.lidar.period_s, gp.exact_transition,
                       n_frames),

@@ -79,8 +79,8 @@ def run_frames(
     ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
     ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
     (n_frames 0: none);
-    ``sighted`` = (states, frames, n_frames, spheres, n_spheres) of a
-    :class:`~hexavoid.sim.inputs.Sighting`.
+    ``sighted`` = (states, frames, n_frames) of a :class:`~hexavoid.sim.inputs.Sighting`
+    (its spheres in ``perception``).
     """
     goal, d_sm = guidance[2], guidance[3]
     for f in range(frames.shape[0]):
