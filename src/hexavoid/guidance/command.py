@@ -24,7 +24,15 @@ from hexavoid.guidance.registry import A_BASELINE, A_PROPOSED, A_ROBUST, entry
 from hexavoid.guidance.robust import goal_command, robust_over
 from hexavoid.jit import copy_into, njit
 
-__all__ = ["guidance_step", "yaw_command", "new_memory", "algorithm_code", "GOAL", "AVOID"]
+__all__ = [
+    "guidance_step",
+    "guidance_over",
+    "yaw_command",
+    "new_memory",
+    "algorithm_code",
+    "GOAL",
+    "AVOID",
+]
 
 _YAW_TO_GOAL_MIN_M = 0.5  # closer than this to the goal, the yaw command is held
 
@@ -55,6 +63,29 @@ def _nearest(r_uav: np.ndarray, P: np.ndarray, n: int, use: np.ndarray, cols: tu
 
 @njit
 def guidance_step(
+    algorithm: int, t_s: float, r_uav: np.ndarray, v_uav: np.ndarray, xhat: np.ndarray,
+    ready: bool, radius_max_m: float, seen: bool, centre_ned: np.ndarray, radius_m: float,
+    safety_margin_m: float, hold_s: float, opts: np.ndarray, goal_ned: np.ndarray,
+    memory: np.ndarray,
+) -> tuple[int, np.ndarray, float]:  # fmt: skip
+    """One frame against one track (``xhat``, ``ready``, its running max radius) and this
+    frame's one sphere (when ``seen``): :func:`guidance_over` with them alone."""
+    X, meta, spheres = np.empty((1, 9)), np.zeros((1, 3)), np.zeros((1, 5))
+    for i in range(9):
+        X[0, i] = xhat[i]
+    meta[0, M_RADIUS] = radius_max_m
+    for i in range(3):
+        spheres[0, i] = centre_ned[i]
+    spheres[0, 3] = radius_m
+    use = np.zeros(1, dtype=np.bool_)
+    use[0] = ready
+    return guidance_over(algorithm, t_s, r_uav, v_uav, X, meta, use, -1, spheres,
+                         1 if seen else 0, safety_margin_m, hold_s, opts, goal_ned,
+                         memory)  # fmt: skip
+
+
+@njit
+def guidance_over(
     algorithm: int, t_s: float, r_uav: np.ndarray, v_uav: np.ndarray, X: np.ndarray,
     meta: np.ndarray, use: np.ndarray, delay: int, spheres: np.ndarray, n_spheres: int,
     safety_margin_m: float, hold_s: float, opts: np.ndarray, goal_ned: np.ndarray,

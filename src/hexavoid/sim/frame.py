@@ -23,7 +23,7 @@ from hexavoid.estimation.tracker import (
     T_STATUS,
     tracker_step,
 )
-from hexavoid.guidance.command import AVOID, GOAL, guidance_step, yaw_command
+from hexavoid.guidance.command import AVOID, GOAL, guidance_over, yaw_command
 from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.perception.cluster_spheres import measure_clusters
@@ -43,12 +43,12 @@ from hexavoid.sim.trace import (
 
 __all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
            "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
-           "advance", "S_POINTS", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_R_S", "TL_USED",
+           "advance", "S_POINTS", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_RADIUS", "TL_USED",
            "TL_EST", "TRACK_LOG_COLUMNS"]  # fmt: skip
 
 S_POINTS = 4  # the column of a measured sphere's point count (after cx, cy, cz, r)
 # a frame's row of each track slot in the track log (NaN: a free slot)
-TL_ID, TL_STATUS, TL_CLUSTER, TL_R_S, TL_USED, TL_EST = 0, 1, 2, 3, 4, 5
+TL_ID, TL_STATUS, TL_CLUSTER, TL_RADIUS, TL_USED, TL_EST = 0, 1, 2, 3, 4, 5
 TRACK_LOG_COLUMNS = TL_EST + 9
 
 
@@ -180,7 +180,7 @@ def track_frame(f: int, perception: tuple, tracker: tuple) -> None:
             for j in range(n):
                 if t.assoc[j] == k:
                     row[TL_CLUSTER] = j
-            row[TL_R_S] = t.meta[k, M_RADIUS]
+            row[TL_RADIUS] = t.meta[k, M_RADIUS]
             copy_into(row[TL_EST : TL_EST + 9], t.x[k])
 
 
@@ -193,7 +193,7 @@ def decide_builtin(
     ``(mode, r_cmd_ned, psi_cmd)``."""
     t, delay, use = tracker[0], tracker[1][9], tracker[3]
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
-    return guidance_step(
+    return guidance_over(
         algorithm, t_s, x[0:3], v_ned, t.x, t.meta, use, delay, perception[2][f],
         perception[3][f], d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip

@@ -172,7 +172,7 @@ def result_of(
     # the obstacle's columns are those of the first obstacle
     trace = Trace(world.obstacles[0] if world.obstacles else None, inputs.states[:k_end],
                   inputs.wrenches[:k_end], inputs.velocities_ned[:k_end], inputs.frames,
-                  inputs.spf, inputs.dt)  # fmt: skip
+                  inputs.spf, inputs.dt, inputs.tracker.log)  # fmt: skip
     return SimResult(
         scenario_name=sc.name, algorithm=algorithm or gp.algorithm, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,

@@ -47,7 +47,8 @@ class Trace(Mapping[str, np.ndarray]):
 
     def __init__(self, obstacle: Obstacle | None, states: np.ndarray, wrenches: np.ndarray,
                  velocities_ned: np.ndarray, frames: np.ndarray, steps_per_frame: int,
-                 dt_s: float) -> None:  # fmt: skip
+                 dt_s: float, track_log: np.ndarray | None = None) -> None:  # fmt: skip
+        self._track_log = track_log
         self._obstacle, self._states, self._wrenches = obstacle, states, wrenches
         self._velocities_ned, self._frames = velocities_ned, frames
         self._spf, self._dt_s = steps_per_frame, dt_s
@@ -73,6 +74,17 @@ class Trace(Mapping[str, np.ndarray]):
         """The UAV's state (steps, 12) at the start of each step, as the loop recorded it
         (a read-only view; the state columns are its columns)."""
         view = self._states.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def track_log(self) -> np.ndarray | None:
+        """Each frame's row of each track slot (frames, K, ``sim.frame.TRACK_LOG_COLUMNS``:
+        id, status, the cluster that fed it or -1, running max radius, the estimate; NaN for
+        a free slot), read only; None when the run kept none."""
+        if self._track_log is None:
+            return None
+        view = self._track_log.view()
         view.flags.writeable = False
         return view
 

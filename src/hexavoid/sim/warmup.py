@@ -104,9 +104,9 @@ def compile_part(part: str) -> None:
         tr, spheres = a.tracker, a.perception.spheres[0]
         tracker_step(spheres, 0, tr.tracks, tr.filt, tr.params)
         algorithm, opts, goal, d_sm, hold_s, memory = a.guidance
-        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), tr.tracks.x, tr.tracks.meta,
-                      tr.use, tr.filt.delay_steps, spheres, 0, d_sm, hold_s, opts, goal,
-                      memory)  # fmt: skip
+        # guidance_over with the loop's argument types, through the one-track entry
+        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), tr.tracks.x[0], True, 1.0, True,
+                      centre, 1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
     else:
         veh, ctl, B, B_pinv = a.vehicle
         steps = slice(0, a.spf)
