@@ -11,8 +11,6 @@ import argparse
 import statistics
 import time
 
-import numpy as np
-
 from hexavoid.sim.frame import frame_step, observe
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.scenario import ObstacleConfig, load_scenario
