@@ -44,8 +44,8 @@ def main() -> None:
     ap.add_argument("--algorithm", default="proposed")
     ap.add_argument("--rounds", type=int, default=9)
     args = ap.parse_args()
-    frame_ms(1, args.algorithm, 3)  # compile or load
-    frame_ms(5, args.algorithm, 3)
+    frame_ms(1, args.algorithm, 10)  # compile or load
+    frame_ms(5, args.algorithm, 10)
     one, five = [], []
     for _ in range(args.rounds):
         m1, p1 = frame_ms(1, args.algorithm)
