@@ -288,8 +288,10 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
         for i in range(9):
             copy_into(t.P[k, i], P0[i])
         copy_into(t.meta[k], _NOT_STARTED)
-        track_step(t.x[k], t.P[k], t.meta[k], meas[j, :3], True, meas[j, 3], F, Q, R,
-                   period_s, init_first, update_first, predict)  # fmt: skip
+        # the update's argument types (no literal True): track_step compiles once
+        track_step(t.x[k], t.P[k], t.meta[k], meas[max(j, 0), :3], j >= 0,
+                   meas[max(j, 0), 3], F, Q, R, period_s, init_first, update_first,
+                   predict)  # fmt: skip
         t.last[k, 0], t.last[k, 1], t.last[k, 2] = meas[j, 0], meas[j, 1], meas[j, 2]
         t.info[k, T_ID], t.info[k, T_STATUS] = t.next_id[0], TENTATIVE
         t.info[k, T_HITS], t.info[k, T_AGE], t.info[k, T_MISSES] = 1, 0, 0

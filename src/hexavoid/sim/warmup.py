@@ -27,7 +27,9 @@ from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
-from hexavoid.sim.frame import frame_step, observe
+from hexavoid.perception.clusters import clusters_into
+from hexavoid.perception.farthest_pair import farthest_pair_in
+from hexavoid.sim.frame import frame_step, sense
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.loop import result_of, run_frames, simulate
@@ -95,9 +97,10 @@ def compile_part(part: str) -> None:
     world = build_world(sc)
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
-    if part == "perception":
-        observe(x, 0, 0, a.sighted, a.surfaces, a.centres, a.radii, a.lid, a.enclose,
-                a.perception, a.work)  # fmt: skip
+    if part == "perception":  # observe and measure_clusters compile with the loop
+        pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0])
+        farthest_pair_in(pts, a.work[1])
+        clusters_into(pts, a.perception.tol_m, a.perception.min_points, a.work[2])
     elif part == "frame":
         frame_step(0, x, velocity_ned(x), 0.0, a.perception, a.tracker, a.guidance)
     elif part == "decision":
