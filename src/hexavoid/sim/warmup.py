@@ -22,11 +22,12 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from hexavoid.estimation.track import track_step
+from hexavoid.estimation.tracker import tracker_step
 from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
+from hexavoid.perception.clusters import clusters_into
 from hexavoid.perception.farthest_pair import farthest_pair_in
 from hexavoid.sim.frame import frame_step, sense
 from hexavoid.sim.inner_loop import fly
@@ -96,18 +97,19 @@ def compile_part(part: str) -> None:
     world = build_world(sc)
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
-    if part == "perception":  # perceive and the bounding sphere are inlined where called
+    if part == "perception":  # observe and measure_clusters compile with the loop
         pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0], a.visible[0])
         farthest_pair_in(pts, a.work[1])
+        clusters_into(pts, a.perception.tol_m, a.perception.min_points, a.work[2])
     elif part == "frame":
-        frame_step(True, centre, 1.0, x, velocity_ned(x), 0.0, a.track, a.guidance)
+        frame_step(0, x, velocity_ned(x), 0.0, a.perception, a.tracker, a.guidance)
     elif part == "decision":
-        xh, P, meta, F, Q, R, period_s, init_first, update_first, _, predict = a.track
-        track_step(xh, P, meta, centre, True, 1.0, F, Q, R, period_s, init_first, update_first,
-                   predict)  # fmt: skip
+        tr, spheres = a.tracker, a.perception.spheres[0]
+        tracker_step(spheres, 0, tr.tracks, tr.filt, tr.params)
         algorithm, opts, goal, d_sm, hold_s, memory = a.guidance
-        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), xh, True, 1.0, True, centre,
-                      1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
+        # guidance_over with the loop's argument types, through the one-track entry
+        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), tr.tracks.x[0], True, 1.0, True,
+                      centre, 1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
     else:
         veh, ctl, B, B_pinv = a.vehicle
         steps = slice(0, a.spf)
