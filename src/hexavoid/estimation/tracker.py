@@ -115,7 +115,7 @@ def new_tracks(capacity: int, max_clusters: int, filt: tuple | None = None) -> T
             assignment_work(K, C), np.empty(9), np.empty((9, 9)))  # fmt: skip
     x, P, meta = np.zeros((K, 9)), np.zeros((K, 9, 9)), np.zeros((K, 3))
     if filt is not None:
-        x[:], P[:], meta[:] = filt[3], filt[4], _NOT_STARTED
+        x[:], P[:], meta[:] = filt.x0, filt.P0, _NOT_STARTED
     return Tracks(x, P, meta, info, np.zeros(1, np.int64), np.zeros((K, 3)), np.zeros((K, 3)),
                   np.full(C, -1, np.int64), np.zeros(C, np.bool_), work)  # fmt: skip
 

@@ -28,6 +28,7 @@ from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
 from hexavoid.perception.bounding import bounding_sphere
 from hexavoid.perception.cluster_spheres import measure_clusters
 from hexavoid.perception.clusters import clusters_into
+from hexavoid.perception.same_sphere import join_same_spheres
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
@@ -116,11 +117,13 @@ def observe(
     number of points and writes row ``f`` of ``perception`` (a
     :class:`~hexavoid.sim.inputs.Perception`): the clusters' spheres ``[cx, cy, cz, r,
     points]`` (:func:`~hexavoid.perception.clusters.clusters_into`, then
+    :func:`~hexavoid.perception.same_sphere.join_same_spheres`, then
     :func:`~hexavoid.perception.cluster_spheres.measure_clusters` by the model ``enclose``)
     and their number, and row ``f`` of ``visible`` (frames, obstacles): each obstacle's count
     of returned points. All of it is copied from ``sighted`` (its spheres:
     ``perception.sighted``) when it started the frame in the same state."""
-    tol_m, min_points, spheres, n_spheres, (seen_spheres, seen_n) = perception
+    spheres, n_spheres, (seen_spheres, seen_n) = perception.spheres, perception.n_spheres, \
+        perception.sighted  # fmt: skip
     if _seen_before(sighted, f, k0, x):
         copy_into(visible[f], sighted[2][f])
         n = seen_n[f]
@@ -132,8 +135,9 @@ def observe(
     n = 0
     if pts.shape[0] > 0:
         cw = work[2]
-        n = measure_clusters(cw, clusters_into(pts, tol_m, min_points, cw), enclose, work[1],
-                             spheres[f])  # fmt: skip
+        n = clusters_into(pts, perception.tol_m, perception.min_points, cw)
+        n = join_same_spheres(pts, cw, n, perception.same_sphere_m, work[3])
+        n = measure_clusters(cw, n, enclose, work[1], spheres[f])
         for c in range(n):
             spheres[f, c, S_POINTS] = cw.starts[c + 1] - cw.starts[c]
     n_spheres[f] = n
@@ -145,7 +149,7 @@ def usable(tracker: tuple) -> None:
     """Mark in ``tracker.use`` the tracks guidance may use: live and ready (``track_ready``:
     the filter's delay after its start), and confirmed unless it is the only live track (the
     paper's single track is used once ready, whatever its M-of-N status)."""
-    t, delay, use = tracker[0], tracker[1][9], tracker[3]
+    t, delay, use = tracker.tracks, tracker.filt.delay_steps, tracker.use
     n_live = 0
     for k in range(t.info.shape[0]):
         if t.info[k, T_STATUS] != DELETED:
@@ -161,7 +165,7 @@ def primary_track(tracker: tuple) -> int:
     """The slot of the live track of the least id (the oldest): the one the frame's row
     records, an entry point's kernel sees and the yaw of a plugin's decision faces; -1 when
     none is live."""
-    t = tracker[0]
+    t = tracker.tracks
     best = -1
     for k in range(t.info.shape[0]):
         if t.info[k, T_STATUS] != DELETED and (best < 0 or t.info[k, T_ID] < t.info[best, T_ID]):
@@ -174,7 +178,7 @@ def track_frame(f: int, perception: tuple, tracker: tuple) -> None:
     """Advance the tracker (``tracker``, a :class:`~hexavoid.sim.inputs.TrackerInputs`) one
     frame with row ``f`` of ``perception``'s spheres, mark the tracks guidance may use
     (:func:`usable`) and write the frame's rows of the track log."""
-    spheres, n = perception[2][f], perception[3][f]
+    spheres, n = perception.spheres[f], perception.n_spheres[f]
     t, filt, params, use, log = tracker
     tracker_step(spheres, n, t, filt, params)
     usable(tracker)
@@ -197,11 +201,11 @@ def decide_builtin(
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
     """The built-in algorithm's decision (``guidance``'s code) on the tracked frame ``f``:
     ``(mode, r_cmd_ned, psi_cmd)``."""
-    t, delay, use = tracker[0], tracker[1][9], tracker[3]
+    t, delay, use = tracker.tracks, tracker.filt.delay_steps, tracker.use
     algorithm, opts, goal, d_sm, hold_s, memory = guidance
     return guidance_over(
-        algorithm, t_s, x[0:3], v_ned, t.x, t.meta, use, delay, perception[2][f],
-        perception[3][f], d_sm, hold_s, opts, goal, memory,
+        algorithm, t_s, x[0:3], v_ned, t.x, t.meta, use, delay, perception.spheres[f],
+        perception.n_spheres[f], d_sm, hold_s, opts, goal, memory,
     )  # fmt: skip
 
 
@@ -217,17 +221,17 @@ def decide_kernel(
     live) and of the first cluster's sphere; ``valid`` is False when it returned a mode other
     than GOAL (0) or AVOID (1), or an aiming point other than 3 finite floats."""
     decide, kernel_memory = kernel
-    t, filt = tracker[0], tracker[1]
+    t, filt = tracker.tracks, tracker.filt
     goal, d_sm, memory = guidance[2], guidance[3], guidance[5]
     k = primary_track(tracker)
     if k >= 0:
-        xh, P, ready, radius_max = t.x[k], t.P[k], track_ready(t.meta[k], filt[9]), t.meta[k, 2]
+        xh, P, ready, radius_max = t.x[k], t.P[k], track_ready(t.meta[k], filt.delay_steps), t.meta[k, 2]
     else:
-        xh, P, ready, radius_max = filt[3], filt[4], False, 0.0
-    n = perception[3][f]
+        xh, P, ready, radius_max = filt.x0, filt.P0, False, 0.0
+    n = perception.n_spheres[f]
     centre, radius = np.zeros(3), 0.0
     if n > 0:
-        sphere = perception[2][f, 0]
+        sphere = perception.spheres[f, 0]
         centre[0], centre[1], centre[2], radius = sphere[0], sphere[1], sphere[2], sphere[3]
     mode, aim = decide(t_s, x[0:3].copy(), v_ned.copy(), xh.copy(), P.copy(), ready,
                        radius_max + d_sm, n > 0, centre, radius, goal.copy(),
@@ -265,12 +269,12 @@ def record_frame(
     copy_into(row[FRAME_CMD : FRAME_CMD + 3], r_cmd)
     row[FRAME_CMD + 3] = psi_cmd
     k = primary_track(tracker)
-    t = tracker[0]
+    t = tracker.tracks
     if k >= 0 and t.meta[k, M_STARTED] > 0.0:
         copy_into(row[FRAME_EST:FRAME_MEAS], t.x[k])
         row[FRAME_R_S] = t.meta[k, M_RADIUS] + safety_margin_m
-    if perception[3][f] > 0:
-        sphere = perception[2][f, 0]
+    if perception.n_spheres[f] > 0:
+        sphere = perception.spheres[f, 0]
         copy_into(row[FRAME_MEAS : FRAME_MEAS + 3], sphere[0:3])
         row[FRAME_MEAS_R] = sphere[3]
     row[FRAME_N_VISIBLE], row[FRAME_MODE] = n_seen, mode

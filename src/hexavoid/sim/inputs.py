@@ -96,10 +96,12 @@ def build_world(sc: Scenario) -> World:
 def frame_work(surfaces: tuple) -> tuple:
     """The scratch space of a frame, allocated once a world: for the LiDAR test
     (:func:`~hexavoid.sim.frame.sense`) room for every point of the ``surfaces`` (each (3, n))
-    and a flag for each, the farthest-pair search's arrays for as many points, and the
-    clustering's (:func:`~hexavoid.perception.clusters.cluster_work`)."""
+    and a flag for each, the farthest-pair search's arrays for as many points, the
+    clustering's (:func:`~hexavoid.perception.clusters.cluster_work`) and room for as many
+    points again (:func:`~hexavoid.perception.same_sphere.join_same_spheres`)."""
     n = max(1, sum(s.shape[1] for s in surfaces))
-    return (np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n), cluster_work(n)
+    return ((np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n),
+            cluster_work(n), np.empty((n, 3)))  # fmt: skip
 
 
 class Perception(NamedTuple):
@@ -108,6 +110,7 @@ class Perception(NamedTuple):
 
     tol_m: float  # [m] points this close join one cluster
     min_points: int  # a smaller component is noise
+    same_sphere_m: float  # [m] clusters on one sphere this closely are one (0: never)
     spheres: np.ndarray  # output (frames, C, 5): [cx, cy, cz, r, points] [m, NED] a cluster
     n_spheres: np.ndarray  # output (frames,) int64: the clusters measured (at most C)
     sighted: tuple  # (spheres, n_spheres) of a sighting's run, copied with its frames
@@ -120,7 +123,7 @@ def perception_state(pp: PerceptionParams, n_frames: int,
                      sighted: tuple = _NO_SPHERES) -> Perception:  # fmt: skip
     """The ``perception`` argument for ``n_frames`` frames (``sighted``: a
     :class:`Sighting`'s ``spheres``)."""
-    return Perception(float(pp.cluster_tol_m), int(pp.min_points),
+    return Perception(float(pp.cluster_tol_m), int(pp.min_points), float(pp.same_sphere_m),
                       np.full((n_frames, pp.max_clusters, 5), np.nan),
                       np.zeros(n_frames, np.int64), sighted)  # fmt: skip
 

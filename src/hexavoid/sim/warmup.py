@@ -28,6 +28,7 @@ from hexavoid.guidance.options import GuidanceParams
 from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.clusters import clusters_into
+from hexavoid.perception.same_sphere import join_same_spheres
 from hexavoid.perception.farthest_pair import farthest_pair_in
 from hexavoid.sim.frame import frame_step, sense
 from hexavoid.sim.inner_loop import fly
@@ -100,7 +101,8 @@ def compile_part(part: str) -> None:
     if part == "perception":  # observe and measure_clusters compile with the loop
         pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0], a.visible[0])
         farthest_pair_in(pts, a.work[1])
-        clusters_into(pts, a.perception.tol_m, a.perception.min_points, a.work[2])
+        n = clusters_into(pts, a.perception.tol_m, a.perception.min_points, a.work[2])
+        join_same_spheres(pts, a.work[2], n, a.perception.same_sphere_m, a.work[3])
     elif part == "frame":
         frame_step(0, x, velocity_ned(x), 0.0, a.perception, a.tracker, a.guidance)
     elif part == "decision":
