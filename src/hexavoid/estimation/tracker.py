@@ -104,7 +104,7 @@ class Tracks(NamedTuple):
     work: tuple  # the costs (K, C), rows' slots, columns' clusters, assignment, filter copy
 
 
-def new_tracks(capacity: int, max_clusters: int, filt: tuple | None = None) -> Tracks:
+def new_tracks(capacity: int, max_clusters: int, filt: TrackFilter | None = None) -> Tracks:
     """An empty tracker for ``capacity`` tracks and up to ``max_clusters`` clusters a frame;
     with ``filt`` (:func:`tracker_filter`) every slot holds its prior ``x0``, ``P0`` and a
     not-started ``meta`` (as the paper's single track before its first detection)."""

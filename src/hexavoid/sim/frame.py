@@ -12,6 +12,7 @@ flown or copied from a nominal flight).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -41,6 +42,9 @@ from hexavoid.sim.trace import (
     FRAME_N_VISIBLE,
     FRAME_R_S,
 )
+
+if TYPE_CHECKING:  # the loop's inputs are built by sim.inputs, which imports these stages
+    from hexavoid.sim.inputs import Perception, TrackerInputs
 
 __all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
            "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
@@ -110,7 +114,7 @@ def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
 @njit
 def observe(
     x: np.ndarray, f: int, k0: int, sighted: tuple, surfaces: tuple, centres: np.ndarray,
-    radii: np.ndarray, lid: np.ndarray, enclose: int, perception: tuple, work: tuple,
+    radii: np.ndarray, lid: np.ndarray, enclose: int, perception: Perception, work: tuple,
     visible: np.ndarray,
 ) -> int:  # fmt: skip
     """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: returns the
@@ -145,7 +149,7 @@ def observe(
 
 
 @njit
-def usable(tracker: tuple) -> None:
+def usable(tracker: TrackerInputs) -> None:
     """Mark in ``tracker.use`` the tracks guidance may use: live and ready (``track_ready``:
     the filter's delay after its start), and confirmed unless it is the only live track (the
     paper's single track is used once ready, whatever its M-of-N status)."""
@@ -161,7 +165,7 @@ def usable(tracker: tuple) -> None:
 
 
 @njit
-def primary_track(tracker: tuple) -> int:
+def primary_track(tracker: TrackerInputs) -> int:
     """The slot of the live track of the least id (the oldest): the one the frame's row
     records, an entry point's kernel sees and the yaw of a plugin's decision faces; -1 when
     none is live."""
@@ -174,7 +178,7 @@ def primary_track(tracker: tuple) -> int:
 
 
 @njit
-def track_frame(f: int, perception: tuple, tracker: tuple) -> None:
+def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
     """Advance the tracker (``tracker``, a :class:`~hexavoid.sim.inputs.TrackerInputs`) one
     frame with row ``f`` of ``perception``'s spheres, mark the tracks guidance may use
     (:func:`usable`) and write the frame's rows of the track log."""
@@ -196,8 +200,8 @@ def track_frame(f: int, perception: tuple, tracker: tuple) -> None:
 
 @njit
 def decide_builtin(
-    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: tuple, tracker: tuple,
-    guidance: tuple,
+    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: Perception,
+    tracker: TrackerInputs, guidance: tuple,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
     """The built-in algorithm's decision (``guidance``'s code) on the tracked frame ``f``:
     ``(mode, r_cmd_ned, psi_cmd)``."""
@@ -211,8 +215,8 @@ def decide_builtin(
 
 @njit
 def decide_kernel(
-    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: tuple, tracker: tuple,
-    guidance: tuple, kernel: tuple,
+    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: Perception,
+    tracker: TrackerInputs, guidance: tuple, kernel: tuple,
 ) -> tuple[int, np.ndarray, float, bool]:  # fmt: skip
     """An entry point's decision on the tracked frame ``f`` (``kernel`` = (decide, memory):
     :mod:`hexavoid.guidance.kernel`): ``(mode, r_cmd_ned, psi_cmd, valid)``, the yaw by
@@ -225,7 +229,8 @@ def decide_kernel(
     goal, d_sm, memory = guidance[2], guidance[3], guidance[5]
     k = primary_track(tracker)
     if k >= 0:
-        xh, P, ready, radius_max = t.x[k], t.P[k], track_ready(t.meta[k], filt.delay_steps), t.meta[k, 2]
+        xh, P, radius_max = t.x[k], t.P[k], t.meta[k, 2]
+        ready = track_ready(t.meta[k], filt.delay_steps)
     else:
         xh, P, ready, radius_max = filt.x0, filt.P0, False, 0.0
     n = perception.n_spheres[f]
@@ -249,8 +254,8 @@ def decide_kernel(
 
 @njit
 def frame_step(
-    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: tuple, tracker: tuple,
-    guidance: tuple,
+    f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: Perception,
+    tracker: TrackerInputs, guidance: tuple,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
     """One LiDAR frame ``f`` after perception (:func:`observe`): track, decide. Returns the
     guidance mode, r_cmd_ned and psi_cmd."""
@@ -261,7 +266,7 @@ def frame_step(
 @njit
 def record_frame(
     row: np.ndarray, mode: int, r_cmd: np.ndarray, psi_cmd: float, n_seen: int, f: int,
-    perception: tuple, tracker: tuple, safety_margin_m: float,
+    perception: Perception, tracker: TrackerInputs, safety_margin_m: float,
 ) -> None:  # fmt: skip
     """Write the frame's row (:mod:`hexavoid.sim.trace`'s ``FRAME_*`` columns): the command,
     the primary track's estimate and r_s (:func:`primary_track`, when one is live), the first

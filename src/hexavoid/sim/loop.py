@@ -40,7 +40,9 @@ from hexavoid.sim.frame import (
 from hexavoid.sim.inputs import (
     LoopInputs,
     Nominal,
+    Perception,
     Sighting,
+    TrackerInputs,
     World,
     build_world,
     loop_inputs,
@@ -63,7 +65,7 @@ RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED, RUN_KERNEL_REFUSED = 0, 1, 2, 3
 def run_frames(
     x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
     centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
-    perception: tuple, tracker: tuple, guidance: tuple, kernel: tuple, stop: tuple,
+    perception: Perception, tracker: TrackerInputs, guidance: tuple, kernel: tuple, stop: tuple,
     nominal: tuple, sighted: tuple,
     states: np.ndarray, wrenches: np.ndarray, velocities_ned: np.ndarray, frames: np.ndarray,
     visible: np.ndarray, work: tuple,

@@ -28,8 +28,8 @@ from hexavoid.guidance.options import GuidanceParams
 from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
 from hexavoid.perception.clusters import clusters_into
-from hexavoid.perception.same_sphere import join_same_spheres
 from hexavoid.perception.farthest_pair import farthest_pair_in
+from hexavoid.perception.same_sphere import join_same_spheres
 from hexavoid.sim.frame import frame_step, sense
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
