@@ -1,0 +1,188 @@
+"""Scoring a run's tracks against the ground truth, after the run (CLEAR-MOT and Frag).
+
+Nothing here feeds back into the run: :func:`score_tracks` takes the truth and the tracker's
+rows once the run is over. Its inputs, for F frames and M obstacles:
+
+- ``truth_pos_m`` (F, M, 3): each obstacle's true centre at each frame's time [m, NED];
+  ``present`` (F, M): the obstacle is a ground-truth object that frame (at least one LiDAR
+  return); ``radius_m`` (M,): its radius [m].
+- The tracks in long format, one row per live track per frame: ``track_frame`` (K,) the frame
+  index, ``track_id`` (K,) the track's id (>= 0, one row per id a frame), ``track_pos_m`` (K, 3)
+  its estimated centre [m, NED], ``track_confirmed`` (K,). Only confirmed rows are
+  **hypotheses**; tentative rows are ignored.
+
+**Matching rule.** Hypothesis h may match obstacle m when ``|pos_h - truth_m| <= radius_m[m] +
+match_m`` (a partly seen sphere's measured centre can be about a radius off). Each frame, in
+this order (Bernardin & Stiefelhagen 2008, with absent obstacles as "don't care"):
+
+1. **keep**: a present obstacle keeps the hypothesis it corresponded to after the last frame
+   when that hypothesis is still confirmed and may still match it;
+2. **assign** the other present obstacles and hypotheses by ``linear_sum_assignment``: the most
+   pairs that may match, then the least total distance among them;
+3. **don't care**: an absent obstacle keeps its correspondence when its hypothesis is left
+   over and may still match it (a track coasting through an occlusion); any other left-over
+   hypothesis that may match some absent obstacle is also don't care. A don't-care hypothesis
+   is neither a match nor a false positive;
+4. every other left-over hypothesis is a **false positive** (FP), every unmatched present
+   obstacle a **miss** (FN).
+
+A present obstacle matched to an id other than the last one it was matched to (in any earlier
+frame) is an **id switch** (IDSW); because step 3 keeps a coasting track's correspondence, a
+track that takes its obstacle back after an occlusion is kept by step 1, not switched. An
+obstacle unmatched while present that is matched again, having been matched before, is a
+**fragmentation** (Li, Huang & Nevatia 2009); frames where it is absent are skipped, so an
+occlusion alone is none. ``MOTA = 1 - (FN + FP + IDSW) / GT`` with GT the present
+(frame, obstacle) pairs; ``position_rmse_m`` is the RMS of the matches' centre errors. A
+**false track** is a confirmed id none of whose confirmed rows was matched or don't care.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+__all__ = ["TrackingScore", "score_tracks"]
+
+NO_ID = -1  # an obstacle with no correspondence (track ids are >= 0)
+
+
+@dataclass(frozen=True)
+class TrackingScore:
+    """A run's tracks scored against the truth (module doc); counts over all frames."""
+
+    ground_truth: int  # GT: present (frame, obstacle) pairs
+    hypotheses: int  # confirmed rows: matches + false_positives + dont_care
+    matches: int  # present obstacles matched (GT = matches + misses)
+    misses: int  # FN: present obstacles unmatched
+    false_positives: int  # FP: hypotheses matched to nothing, not even as don't care
+    dont_care: int  # hypotheses left to absent obstacles
+    id_switches: int  # IDSW
+    fragmentations: int  # Frag
+    confirmed_tracks: int  # distinct ids confirmed at least once
+    false_tracks: int  # confirmed ids never matched nor don't care
+    position_rmse_m: float  # [m] RMS of the matches' centre errors; NaN without a match
+    mota: float  # 1 - (FN + FP + IDSW) / GT; NaN when GT == 0
+
+    def as_dict(self) -> dict[str, int | float]:
+        """The fields by name, as Python ints and floats; NaN stays NaN (the run's strict
+        JSON writer, ``sim.output.write_json``, makes it None and lists it)."""
+        return asdict(self)
+
+
+def _checked(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndarray,
+             track_frame: np.ndarray, track_id: np.ndarray, track_pos_m: np.ndarray,
+             track_confirmed: np.ndarray, match_m: float) -> tuple[np.ndarray, ...]:  # fmt: skip
+    """The inputs as arrays, or ValueError naming the first that breaks the module doc's form."""
+    truth, seen, radius = np.asarray(truth_pos_m), np.asarray(present), np.asarray(radius_m)
+    frame, ids = np.asarray(track_frame), np.asarray(track_id)
+    pos, confirmed = np.asarray(track_pos_m), np.asarray(track_confirmed)
+    if truth.ndim != 3 or truth.shape[2] != 3:
+        raise ValueError(f"truth_pos_m: shape (F, M, 3) expected, got {truth.shape}")
+    if frame.ndim != 1:
+        raise ValueError(f"track_frame: shape (K,) expected, got {frame.shape}")
+    (F, M, _), K = truth.shape, len(frame)
+    for name, a, shape in [("present", seen, (F, M)), ("radius_m", radius, (M,)),
+                           ("track_id", ids, (K,)), ("track_pos_m", pos, (K, 3)),
+                           ("track_confirmed", confirmed, (K,))]:  # fmt: skip
+        if a.shape != shape:
+            raise ValueError(f"{name}: shape {shape} expected (F={F}, M={M}, K={K}), "
+                             f"got {a.shape}")  # fmt: skip
+    for name, a, kind in [("present", seen, "b"), ("track_confirmed", confirmed, "b"),
+                          ("track_frame", frame, "iu"), ("track_id", ids, "iu")]:  # fmt: skip
+        if a.dtype.kind not in kind:
+            raise ValueError(f"{name}: {'bool' if kind == 'b' else 'integer'} dtype expected, "
+                             f"got {a.dtype}")  # fmt: skip
+    for name, a in [("truth_pos_m", truth), ("radius_m", radius), ("track_pos_m", pos)]:
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name}: not finite")
+    if not (math.isfinite(match_m) and match_m >= 0.0) or np.any(radius < 0.0):
+        raise ValueError(f"radius_m and match_m must be >= 0, got match_m={match_m}")
+    if np.any((frame < 0) | (frame >= F)) or np.any(ids < 0):
+        raise ValueError(f"track_frame must lie in [0, {F}) and track_id be >= 0")
+    if len(np.unique(np.stack([frame, ids]), axis=1).T) != K:
+        raise ValueError("track_id: an id has two rows in one frame")
+    return truth.astype(float), seen, radius.astype(float), frame, ids, pos.astype(float), \
+        confirmed  # fmt: skip
+
+
+def _assign(dist: np.ndarray, may: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs (row, column) of ``dist`` with ``may`` true: the most such pairs, then the least
+    total distance (a pair that may not match costs more than any sum of those that may)."""
+    if dist.size == 0:
+        return []
+    big = 1.0 + min(dist.shape) * float(dist[may].max(initial=0.0))
+    rows, cols = linear_sum_assignment(np.where(may, dist, big))
+    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if may[r, c]]
+
+
+def score_tracks(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndarray,
+                 track_frame: np.ndarray, track_id: np.ndarray, track_pos_m: np.ndarray,
+                 track_confirmed: np.ndarray, match_m: float = 1.0) -> TrackingScore:  # fmt: skip
+    """The tracks' CLEAR-MOT score against the truth by the module doc's rules."""
+    truth, seen, radius, frame, ids, pos, confirmed = _checked(
+        truth_pos_m, present, radius_m, track_frame, track_id, track_pos_m, track_confirmed,
+        match_m)  # fmt: skip
+    F, M = seen.shape
+    threshold_m = radius + match_m
+    h_frame, h_id, h_pos = frame[confirmed], ids[confirmed], pos[confirmed]
+    by_frame = np.argsort(h_frame, kind="stable")
+    bounds = np.searchsorted(h_frame[by_frame], np.arange(F + 1))
+    corr = np.full(M, NO_ID)  # the id each obstacle corresponds to after the last frame
+    last_id = np.full(M, NO_ID)  # the id each obstacle was last matched to
+    interrupted = np.zeros(M, bool)  # matched before, unmatched since while present
+    matched_ids: set[int] = set()  # ids matched or don't care in some frame
+    n_match = n_fp = n_dont_care = n_switch = n_frag = 0
+    sq_error_m2 = 0.0
+    for f in range(F):
+        rows = by_frame[bounds[f] : bounds[f + 1]]
+        col_of = {int(i): j for j, i in enumerate(h_id[rows])}
+        dist = np.linalg.norm(truth[f][:, None, :] - h_pos[rows][None, :, :], axis=2)
+        may = dist <= threshold_m[:, None]
+        obj_col = np.full(M, -1)  # the hypothesis (column) each obstacle took this frame
+        for m in np.flatnonzero(seen[f] & (corr != NO_ID)).tolist():  # 1. keep
+            j = col_of.get(int(corr[m]), -1)
+            if j >= 0 and may[m, j]:
+                obj_col[m] = j
+        free_obj = np.flatnonzero(seen[f] & (obj_col < 0))
+        free_col = np.setdiff1d(np.arange(len(rows)), obj_col)
+        for r, c in _assign(dist[np.ix_(free_obj, free_col)], may[np.ix_(free_obj, free_col)]):
+            obj_col[free_obj[r]] = free_col[c]  # 2. assign
+        taken = np.zeros(len(rows), bool)  # matched to a present obstacle
+        taken[obj_col[obj_col >= 0]] = True
+        for m in np.flatnonzero(~seen[f]).tolist():  # 3. don't care, coasting kept
+            j = col_of.get(int(corr[m]), -1)
+            if j >= 0 and not taken[j] and may[m, j]:
+                obj_col[m] = j
+        dont_care = ~taken & may[~seen[f]].any(axis=0)
+        n_dont_care += int(np.count_nonzero(dont_care))
+        n_fp += int(np.count_nonzero(~taken & ~dont_care))  # 4.
+        matched_ids.update(h_id[rows][taken | dont_care].tolist())
+        for m in range(M):
+            j = int(obj_col[m])
+            if not seen[f, m]:
+                corr[m] = h_id[rows][j] if j >= 0 else NO_ID
+                continue
+            if j < 0:
+                corr[m] = NO_ID
+                interrupted[m] |= last_id[m] != NO_ID
+                continue
+            h = int(h_id[rows][j])
+            n_match += 1
+            sq_error_m2 += float(dist[m, j]) ** 2
+            n_switch += int(last_id[m] not in (NO_ID, h))
+            n_frag += int(interrupted[m])
+            corr[m] = last_id[m] = h
+            interrupted[m] = False
+    n_gt = int(np.count_nonzero(seen))
+    confirmed_ids = set(h_id.tolist())
+    return TrackingScore(
+        ground_truth=n_gt, hypotheses=len(h_id), matches=n_match, misses=n_gt - n_match,
+        false_positives=n_fp, dont_care=n_dont_care, id_switches=n_switch,
+        fragmentations=n_frag, confirmed_tracks=len(confirmed_ids),
+        false_tracks=len(confirmed_ids - matched_ids),
+        position_rmse_m=math.sqrt(sq_error_m2 / n_match) if n_match else math.nan,
+        mota=1.0 - (n_gt - n_match + n_fp + n_switch) / n_gt if n_gt else math.nan,
+    )  # fmt: skip
