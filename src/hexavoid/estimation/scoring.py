@@ -28,12 +28,14 @@ this order (Bernardin & Stiefelhagen 2008, with absent obstacles as "don't care"
 
 A present obstacle matched to an id other than the last one it was matched to (in any earlier
 frame) is an **id switch** (IDSW); because step 3 keeps a coasting track's correspondence, a
-track that takes its obstacle back after an occlusion is kept by step 1, not switched. An
-obstacle unmatched while present that is matched again, having been matched before, is a
+track that takes its obstacle back after an occlusion is kept by step 1, not switched, while
+one re-tracked under a new id (its track deleted meanwhile) is a switch. An obstacle
+unmatched while present that is matched again, having been matched before, is a
 **fragmentation** (Li, Huang & Nevatia 2009); frames where it is absent are skipped, so an
 occlusion alone is none. ``MOTA = 1 - (FN + FP + IDSW) / GT`` with GT the present
-(frame, obstacle) pairs; ``position_rmse_m`` is the RMS of the matches' centre errors. A
-**false track** is a confirmed id none of whose confirmed rows was matched or don't care.
+(frame, obstacle) pairs, NaN when GT = 0; ``position_rmse_m`` is the RMS of the matches'
+centre errors, NaN without a match. A **false track** is a confirmed id none of whose
+confirmed rows was matched or don't care.
 """
 
 from __future__ import annotations
@@ -102,7 +104,7 @@ def _checked(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndarray,
         raise ValueError(f"radius_m and match_m must be >= 0, got match_m={match_m}")
     if np.any((frame < 0) | (frame >= F)) or np.any(ids < 0):
         raise ValueError(f"track_frame must lie in [0, {F}) and track_id be >= 0")
-    if len(np.unique(np.stack([frame, ids]), axis=1).T) != K:
+    if len(np.unique(np.stack([frame, ids]).astype(np.int64), axis=1).T) != K:
         raise ValueError("track_id: an id has two rows in one frame")
     return truth.astype(float), seen, radius.astype(float), frame, ids, pos.astype(float), \
         confirmed  # fmt: skip
