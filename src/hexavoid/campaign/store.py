@@ -40,7 +40,7 @@ from hexavoid.outdir import folder_kind, refuse_links, writer_id
 from hexavoid.sim.output import write_json
 from hexavoid.validation import format_validation_error
 
-__all__ = ["SCHEMA", "OBSTACLE", "CampaignStore", "FIGURES", "SET_ASIDE"]
+__all__ = ["SCHEMA", "OBSTACLE", "TRACKING", "CampaignStore", "FIGURES", "SET_ASIDE"]
 
 _F, _I, _B, _S = pa.float64(), pa.int64(), pa.bool_(), pa.string()
 # Each obstacle of an encounter: the encounter table's columns (campaign.encounters), and
@@ -51,6 +51,14 @@ OBSTACLE = pa.struct(
         "obs_vy0_ned_mps", "obs_vz0_ned_mps", "obs_ax_ned_mps2", "obs_ay_ned_mps2",
         "obs_az_ned_mps2", "min_separation_m", "min_separation_time_s", "first_detection_time_s",
     )]
+)  # fmt: skip
+# A run's tracks scored against the truth (sim.result.SimResult.tracking; the score's NaN,
+# and a run not flown, null)
+TRACKING = pa.struct(
+    [(name, _I) for name in (
+        "ground_truth", "hypotheses", "matches", "misses", "false_positives", "dont_care",
+        "id_switches", "fragmentations", "confirmed_tracks", "false_tracks",
+    )] + [("position_rmse_m", _F), ("mota", _F)]
 )  # fmt: skip
 # One row per (scenario index, algorithm): the draw, the run's outcome, its timing. The draw
 # and obs_* columns are the first obstacle's; ``obstacles`` lists every one (the first too);
@@ -67,6 +75,7 @@ SCHEMA = pa.schema(
         ("min_separation_m", _F), ("min_separation_time_s", _F), ("collided", _B),
         ("margin_violated", _B), ("exit_status", _S), ("first_detection_time_s", _F),
         ("goal_reached_time_s", _F), ("max_speed_mps", _F), ("duration_s", _F),
+        ("tracking", TRACKING),
         ("bound_min_separation_m", _F), ("bound_slack_s", _F),  # null unless spec.bound
         ("error", _S), ("wall_time_s", _F),
         ("separation_m", pa.list_(pa.float32())),  # every series_period_s from t = 0

@@ -85,7 +85,26 @@ def _columns(sub: pa.Table) -> dict[str, np.ndarray]:
         "wall_time_s": filled("wall_time_s", math.nan),
         "bound_min_separation_m": filled("bound_min_separation_m", math.nan),
         "bound_slack_s": filled("bound_slack_s", math.nan),
+        **{f"tracking.{f}": pc.struct_field(sub.column("tracking"), f).fill_null(0).to_numpy()
+           for f in _TRACK_COUNTS + ("position_rmse_m",)},
     }  # fmt: skip
+
+
+_TRACK_COUNTS = ("ground_truth", "matches", "misses", "false_positives", "id_switches",
+                 "fragmentations", "confirmed_tracks", "false_tracks")  # fmt: skip
+
+
+def _tracking(cols: dict[str, np.ndarray], done: np.ndarray) -> dict[str, Any]:
+    """The completed runs' tracking scores pooled: their counts summed, MOTA of the sums, the
+    RMS position error over all their matches."""
+    total = {f: int(cols[f"tracking.{f}"][done].sum()) for f in _TRACK_COUNTS}
+    matches = cols["tracking.matches"][done]
+    squares = float(np.sum(cols["tracking.position_rmse_m"][done] ** 2 * matches))
+    gt = total["ground_truth"]
+    errors = total["misses"] + total["false_positives"] + total["id_switches"]
+    return {**total, "mota": round(1.0 - errors / gt, 6) if gt else None,
+            "position_rmse_m": round(math.sqrt(squares / total["matches"]), 6)
+            if total["matches"] else None}  # fmt: skip
 
 
 def _algorithm(cols: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -119,6 +138,7 @@ def _algorithm(cols: dict[str, np.ndarray]) -> dict[str, Any]:
         "n_goal_reached": int(cols["goal_reached"][done].sum()),
         "exit_status": {str(s): int(c) for s, c in zip(status, counts, strict=True)},
         "run_time_s": round(float(np.nansum(cols["wall_time_s"])), 3),
+        "tracking": _tracking(cols, done),
     }
 
 

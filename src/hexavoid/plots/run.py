@@ -16,12 +16,14 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from hexavoid.estimation.tracker import CONFIRMED
 from hexavoid.plots.render import render
 from hexavoid.plots.style import (
     AVOID_COLOR,
     OBSTACLE_COLOR,
     UAV_COLOR,
     apply_view,
+    clip_to_box,
     draw_obstacle,
     draw_obstacle_track,
     draw_path,
@@ -113,6 +115,7 @@ def _trajectory(result: SimResult) -> Figure:
         )
     else:
         box = view_box(scene)
+    _draw_estimates(axes, result, box)
     draw_path(axes, uav, color=UAV_COLOR, linewidth=1.8, label="UAV")
     draw_start_and_goal(axes, uav[0], goal)
     if s["first_detection_time_s"] is not None:
@@ -170,6 +173,26 @@ def _draw_obstacles(axes: Any, result: SimResult, uav: np.ndarray, scene: list) 
         draw_points(axes, uav[i_min], marker="X", color=UAV_COLOR,
                     label=f"UAV at min. separation ({s['min_separation_m']:.2f} m)")  # fmt: skip
     return box
+
+
+_TRACK_COLORS = ("C2", "C4", "C6", "C8", "C9", "C5")  # not the UAV's C0, avoidance's C1
+
+
+def _draw_estimates(axes: Any, result: SimResult, box: tuple) -> None:
+    """Each confirmed track's estimated centre, frame by frame, a colour a track id."""
+    if getattr(result.trace, "track_log", None) is None:
+        return
+    from hexavoid.sim.track_table import track_columns  # the kernels' module: when drawn
+
+    cols = track_columns(result.trace, result.frame_period_s)
+    confirmed = cols["status"] == CONFIRMED
+    for n, track_id in enumerate(np.unique(cols["track_id"][confirmed])):
+        rows = confirmed & (cols["track_id"] == track_id)
+        est = ned_to_map(np.column_stack([cols[f"est_{a}_ned_m"][rows] for a in "xyz"]))
+        draw_path(axes, clip_to_box(est, box), color=_TRACK_COLORS[n % len(_TRACK_COLORS)],
+                  linestyle=":", marker=".",
+                  markersize=3, linewidth=1.0,
+                  label="confirmed tracks' estimates" if n == 0 else "_nolegend_")  # fmt: skip
 
 
 def _lines(ax: Axes, t_s: np.ndarray, series: dict[str, np.ndarray], unit: str) -> None:

@@ -49,12 +49,13 @@ if TYPE_CHECKING:  # the loop's inputs are built by sim.inputs, which imports th
 __all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
            "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
            "advance", "S_POINTS", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_RADIUS", "TL_USED",
-           "TL_EST", "TRACK_LOG_COLUMNS"]  # fmt: skip
+           "TL_EST", "TL_VAR", "TRACK_LOG_COLUMNS"]  # fmt: skip
 
 S_POINTS = 4  # the column of a measured sphere's point count (after cx, cy, cz, r)
 # a frame's row of each track slot in the track log (NaN: a free slot)
 TL_ID, TL_STATUS, TL_CLUSTER, TL_RADIUS, TL_USED, TL_EST = 0, 1, 2, 3, 4, 5
-TRACK_LOG_COLUMNS = TL_EST + 9
+TL_VAR = TL_EST + 9  # the estimate's covariance diagonal, in eq 19's order as the estimate
+TRACK_LOG_COLUMNS = TL_VAR + 9
 
 
 @njit
@@ -196,6 +197,8 @@ def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
                     row[TL_CLUSTER] = j
             row[TL_RADIUS] = t.meta[k, M_RADIUS]
             copy_into(row[TL_EST : TL_EST + 9], t.x[k])
+            for i in range(9):
+                row[TL_VAR + i] = t.P[k, i, i]
 
 
 @njit

@@ -1,4 +1,5 @@
-"""Writing a run to disk: ``summary.json``, ``trace.parquet`` and (optionally) figures.
+"""Writing a run to disk: ``summary.json``, ``trace.parquet``, ``tracks.parquet`` and
+(optionally) figures.
 
 Each file is written under a temporary name in its folder, ``.{name}.{pid}-{random hex}.tmp``,
 then renamed: a reader never sees half a file, and a writer killed midway leaves only a
@@ -17,7 +18,7 @@ from hexavoid.outdir import atomic_path
 if TYPE_CHECKING:  # the campaign store and its figures use this module without the kernels
     from hexavoid.sim.result import SimResult
 
-__all__ = ["write_json", "write_trace", "write_run"]
+__all__ = ["write_json", "write_trace", "write_tracks", "write_run"]
 
 
 def _strict(data: dict[str, Any]) -> dict[str, Any]:
@@ -56,7 +57,20 @@ def write_trace(path: Path, result: SimResult) -> None:
         pq.write_table(table, tmp)
 
 
+def write_tracks(path: Path, result: SimResult) -> None:
+    """Write the run's tracks (:meth:`~hexavoid.sim.result.SimResult.tracks_arrow`) as
+    Parquet, atomically."""
+    import pyarrow.parquet as pq
+
+    table = result.tracks_arrow()
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
 def write_run(result: SimResult, out: Path) -> None:
-    """``out/summary.json`` and ``out/trace.parquet`` of one run."""
+    """``out/summary.json``, ``out/trace.parquet`` and, when the run kept its tracks,
+    ``out/tracks.parquet``."""
     write_json(out / "summary.json", result.summary_file())
     write_trace(out / "trace.parquet", result)
+    if getattr(result.trace, "track_log", None) is not None:
+        write_tracks(out / "tracks.parquet", result)

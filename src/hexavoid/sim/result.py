@@ -142,9 +142,33 @@ class SimResult:
             })  # fmt: skip
         return out
 
+    @cached_property
+    def tracking(self) -> dict[str, Any] | None:
+        """The run's confirmed tracks scored against its obstacles after the run (CLEAR-MOT:
+        :func:`hexavoid.sim.track_table.tracking_score`): ``confirmed_tracks``,
+        ``false_tracks``, ``id_switches``, ``fragmentations``, ``position_rmse_m``, ``mota``
+        and the counts they come from (NaN where undefined: no match, no obstacle seen).
+        None for a trace without a track log."""
+        if getattr(self.trace, "track_log", None) is None:
+            return None
+        from hexavoid.sim.track_table import tracking_score  # the kernels' module, not needed
+        # by the store and figures, which read results without the frame loop
+
+        return tracking_score(self.trace, self.frame_period_s).as_dict()
+
+    def tracks_arrow(self) -> pa.Table:
+        """The run's tracks as a pyarrow table (``tracks.parquet``), one row per live track a
+        frame: :data:`hexavoid.sim.track_table.TRACK_COLUMNS`."""
+        import pyarrow as pa
+
+        from hexavoid.sim.track_table import track_columns
+
+        return pa.table(track_columns(self.trace, self.frame_period_s))
+
     def summary_file(self) -> dict[str, Any]:
-        """What ``summary.json`` holds: :attr:`summary` and, per obstacle, :attr:`obstacles`."""
-        return {**self.summary, "obstacles": self.obstacles}
+        """What ``summary.json`` holds: :attr:`summary`, per obstacle :attr:`obstacles`, and
+        :attr:`tracking`."""
+        return {**self.summary, "obstacles": self.obstacles, "tracking": self.tracking}
 
     def to_arrow(self) -> pa.Table:
         """The 100 Hz trace as a pyarrow table, one column per :data:`TRACE_COLUMNS` entry in

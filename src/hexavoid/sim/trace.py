@@ -103,8 +103,9 @@ class Trace(Mapping[str, np.ndarray]):
     @property
     def track_log(self) -> np.ndarray | None:
         """Each frame's row of each track slot (frames, K, ``sim.frame.TRACK_LOG_COLUMNS``:
-        id, status, the cluster that fed it or -1, running max radius, the estimate; NaN for
-        a free slot), read only; None when the run kept none."""
+        id, status, the cluster that fed it or -1, running max radius, used by guidance, the
+        estimate and its covariance diagonal; NaN for a free slot), read only; None when the
+        run kept none."""
         if self._track_log is None:
             return None
         view = self._track_log.view()
