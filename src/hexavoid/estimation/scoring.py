@@ -17,8 +17,9 @@ this order (Bernardin & Stiefelhagen 2008, with absent obstacles as "don't care"
 
 1. **keep**: a present obstacle keeps the hypothesis it corresponded to after the last frame
    when that hypothesis is still confirmed and may still match it;
-2. **assign** the other present obstacles and hypotheses by ``linear_sum_assignment``: the most
-   pairs that may match, then the least total distance among them;
+2. **assign** the other present obstacles and hypotheses by the minimum-cost assignment
+   (:func:`~hexavoid.estimation.assignment.assign_min_cost`): the most pairs that may match,
+   then the least total distance among them;
 3. **don't care**: an absent obstacle keeps its correspondence when its hypothesis is left
    over and may still match it (a track coasting through an occlusion); any other left-over
    hypothesis that may match some absent obstacle is also don't care. A don't-care hypothesis
@@ -44,7 +45,9 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
+
+from hexavoid.estimation.assignment import assign_min_cost, assignment_work
+from hexavoid.jit import njit
 
 __all__ = ["TrackingScore", "score_tracks"]
 
@@ -110,16 +113,6 @@ def _checked(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndarray,
         confirmed  # fmt: skip
 
 
-def _assign(dist: np.ndarray, may: np.ndarray) -> list[tuple[int, int]]:
-    """Pairs (row, column) of ``dist`` with ``may`` true: the most such pairs, then the least
-    total distance (a pair that may not match costs more than any sum of those that may)."""
-    if dist.size == 0:
-        return []
-    big = 1.0 + min(dist.shape) * float(dist[may].max(initial=0.0))
-    rows, cols = linear_sum_assignment(np.where(may, dist, big))
-    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if may[r, c]]
-
-
 def score_tracks(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndarray,
                  track_frame: np.ndarray, track_id: np.ndarray, track_pos_m: np.ndarray,
                  track_confirmed: np.ndarray, match_m: float = 1.0) -> TrackingScore:  # fmt: skip
@@ -128,63 +121,115 @@ def score_tracks(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndar
         truth_pos_m, present, radius_m, track_frame, track_id, track_pos_m, track_confirmed,
         match_m)  # fmt: skip
     F, M = seen.shape
-    threshold_m = radius + match_m
-    h_frame, h_id, h_pos = frame[confirmed], ids[confirmed], pos[confirmed]
-    by_frame = np.argsort(h_frame, kind="stable")
-    bounds = np.searchsorted(h_frame[by_frame], np.arange(F + 1))
-    corr = np.full(M, NO_ID)  # the id each obstacle corresponds to after the last frame
-    last_id = np.full(M, NO_ID)  # the id each obstacle was last matched to
-    interrupted = np.zeros(M, bool)  # matched before, unmatched since while present
-    matched_ids: set[int] = set()  # ids matched or don't care in some frame
-    n_match = n_fp = n_dont_care = n_switch = n_frag = 0
-    sq_error_m2 = 0.0
-    for f in range(F):
-        rows = by_frame[bounds[f] : bounds[f + 1]]
-        col_of = {int(i): j for j, i in enumerate(h_id[rows])}
-        dist = np.linalg.norm(truth[f][:, None, :] - h_pos[rows][None, :, :], axis=2)
-        may = dist <= threshold_m[:, None]
-        obj_col = np.full(M, -1)  # the hypothesis (column) each obstacle took this frame
-        for m in np.flatnonzero(seen[f] & (corr != NO_ID)).tolist():  # 1. keep
-            j = col_of.get(int(corr[m]), -1)
-            if j >= 0 and may[m, j]:
-                obj_col[m] = j
-        free_obj = np.flatnonzero(seen[f] & (obj_col < 0))
-        free_col = np.setdiff1d(np.arange(len(rows)), obj_col)
-        for r, c in _assign(dist[np.ix_(free_obj, free_col)], may[np.ix_(free_obj, free_col)]):
-            obj_col[free_obj[r]] = free_col[c]  # 2. assign
-        taken = np.zeros(len(rows), bool)  # matched to a present obstacle
-        taken[obj_col[obj_col >= 0]] = True
-        for m in np.flatnonzero(~seen[f]).tolist():  # 3. don't care, coasting kept
-            j = col_of.get(int(corr[m]), -1)
-            if j >= 0 and not taken[j] and may[m, j]:
-                obj_col[m] = j
-        dont_care = ~taken & may[~seen[f]].any(axis=0)
-        n_dont_care += int(np.count_nonzero(dont_care))
-        n_fp += int(np.count_nonzero(~taken & ~dont_care))  # 4.
-        matched_ids.update(h_id[rows][taken | dont_care].tolist())
-        for m in range(M):
-            j = int(obj_col[m])
-            if not seen[f, m]:
-                corr[m] = h_id[rows][j] if j >= 0 else NO_ID
-                continue
-            if j < 0:
-                corr[m] = NO_ID
-                interrupted[m] |= last_id[m] != NO_ID
-                continue
-            h = int(h_id[rows][j])
-            n_match += 1
-            sq_error_m2 += float(dist[m, j]) ** 2
-            n_switch += int(last_id[m] not in (NO_ID, h))
-            n_frag += int(interrupted[m])
-            corr[m] = last_id[m] = h
-            interrupted[m] = False
+    confirmed_ids, h_track = np.unique(ids[confirmed], return_inverse=True)  # dense: 0..T-1
+    by_frame = np.argsort(frame[confirmed], kind="stable")
+    bounds = np.searchsorted(frame[confirmed][by_frame], np.arange(F + 1))
+    per_frame = int(np.diff(bounds).max(initial=0))  # the most hypotheses in one frame
+    n_match, n_fp, n_dont_care, n_switch, n_frag, n_good, sq_error_m2 = _score_frames(
+        np.ascontiguousarray(truth), np.ascontiguousarray(seen), radius + match_m, bounds,
+        h_track[by_frame].astype(np.int64), np.ascontiguousarray(pos[confirmed][by_frame]),
+        len(confirmed_ids), assignment_work(M, per_frame))  # fmt: skip
     n_gt = int(np.count_nonzero(seen))
-    confirmed_ids = set(h_id.tolist())
     return TrackingScore(
-        ground_truth=n_gt, hypotheses=len(h_id), matches=n_match, misses=n_gt - n_match,
+        ground_truth=n_gt, hypotheses=len(h_track), matches=n_match, misses=n_gt - n_match,
         false_positives=n_fp, dont_care=n_dont_care, id_switches=n_switch,
         fragmentations=n_frag, confirmed_tracks=len(confirmed_ids),
-        false_tracks=len(confirmed_ids - matched_ids),
+        false_tracks=len(confirmed_ids) - n_good,
         position_rmse_m=math.sqrt(sq_error_m2 / n_match) if n_match else math.nan,
         mota=1.0 - (n_gt - n_match + n_fp + n_switch) / n_gt if n_gt else math.nan,
     )  # fmt: skip
+
+
+@njit
+def _score_frames(truth: np.ndarray, seen: np.ndarray, threshold_m: np.ndarray,
+                  bounds: np.ndarray, track: np.ndarray, pos: np.ndarray, n_tracks: int,
+                  work: tuple) -> tuple[int, int, int, int, int, int, float]:  # fmt: skip
+    """The module doc's rules frame by frame, for hypotheses sorted by frame (frame f's are
+    rows ``bounds[f]:bounds[f + 1]``) with dense track indices ``track`` in [0, n_tracks):
+    matches, FP, don't care, IDSW, Frag, tracks matched or don't care, the squared errors'
+    sum [m^2]."""
+    F, M = seen.shape
+    H = work[2].shape[0]  # at least the most hypotheses in one frame
+    dist = np.zeros((M, H))  # [m] obstacle to hypothesis (column) this frame
+    may = np.zeros((M, H), np.bool_)  # within the obstacle's threshold
+    cost = np.zeros((M, H))  # step 2's problem: free obstacles by free columns
+    col_of = np.full(n_tracks, -1)  # each track's column this frame, -1 without a row
+    corr = np.full(M, NO_ID)  # the track each obstacle corresponds to after the last frame
+    last = np.full(M, NO_ID)  # the track each obstacle was last matched to
+    interrupted = np.zeros(M, np.bool_)  # matched before, unmatched since while present
+    good = np.zeros(n_tracks, np.bool_)  # tracks matched or don't care in some frame
+    obj_col = np.full(M, -1)  # the column each obstacle took this frame
+    taken = np.zeros(H, np.bool_)  # the column is matched to a present obstacle
+    free_obj = np.zeros(M, np.int64)  # step 2's rows: the present obstacles not kept
+    free_col = np.zeros(H, np.int64)  # and its columns: the hypotheses not taken
+    row_col = np.zeros(M, np.int64)  # step 2's answer: each row's column, or -1
+    n_match = n_fp = n_dont_care = n_switch = n_frag = 0
+    sq_error_m2 = 0.0
+    for f in range(F):
+        a, n = bounds[f], bounds[f + 1] - bounds[f]
+        for j in range(n):
+            col_of[track[a + j]] = j
+            taken[j] = False
+            for m in range(M):
+                sq_m2 = 0.0
+                for k in range(3):
+                    sq_m2 += (truth[f, m, k] - pos[a + j, k]) ** 2
+                dist[m, j] = math.sqrt(sq_m2)
+                may[m, j] = dist[m, j] <= threshold_m[m]
+        for m in range(M):  # 1. keep
+            j = col_of[corr[m]] if corr[m] != NO_ID else -1
+            obj_col[m] = j if seen[f, m] and j >= 0 and may[m, j] else -1
+            if obj_col[m] >= 0:
+                taken[j] = True
+        n_obj = n_col = 0  # 2. assign: the most pairs that may match, then the least total
+        for m in range(M):
+            if seen[f, m] and obj_col[m] < 0:
+                free_obj[n_obj], n_obj = m, n_obj + 1
+        for j in range(n):
+            if not taken[j]:
+                free_col[n_col], n_col = j, n_col + 1
+        longest_m = 0.0
+        for r in range(n_obj):
+            for c in range(n_col):
+                if may[free_obj[r], free_col[c]]:
+                    longest_m = max(longest_m, dist[free_obj[r], free_col[c]])
+        big = 1.0 + min(n_obj, n_col) * longest_m  # a pair that may not match: more than
+        for r in range(n_obj):  # any sum of those that may
+            for c in range(n_col):
+                m, j = free_obj[r], free_col[c]
+                cost[r, c] = dist[m, j] if may[m, j] else big
+        assign_min_cost(cost, n_obj, n_col, row_col, work)
+        for r in range(n_obj):
+            m, j = free_obj[r], free_col[row_col[r]] if row_col[r] >= 0 else -1
+            if j >= 0 and may[m, j]:
+                obj_col[m], taken[j] = j, True
+        for m in range(M):  # 3. don't care, coasting kept
+            j = col_of[corr[m]] if corr[m] != NO_ID else -1
+            if not seen[f, m] and j >= 0 and not taken[j] and may[m, j]:
+                obj_col[m] = j
+        for j in range(n):  # 3. don't care, any other; 4. FP
+            dont_care = False
+            for m in range(M):
+                dont_care |= not seen[f, m] and may[m, j]
+            if taken[j] or dont_care:
+                good[track[a + j]] = True
+            n_dont_care += not taken[j] and dont_care
+            n_fp += not taken[j] and not dont_care
+        for m in range(M):  # correspondences; IDSW, Frag, RMSE of the matches
+            j = obj_col[m]
+            h = track[a + j] if j >= 0 else NO_ID
+            if not seen[f, m]:
+                corr[m] = h
+            elif j < 0:
+                corr[m] = NO_ID
+                interrupted[m] |= last[m] != NO_ID
+            else:
+                n_match += 1
+                sq_error_m2 += dist[m, j] ** 2
+                n_switch += last[m] != NO_ID and last[m] != h
+                n_frag += interrupted[m]
+                corr[m] = last[m] = h
+                interrupted[m] = False
+        for j in range(n):
+            col_of[track[a + j]] = -1
+    return n_match, n_fp, n_dont_care, n_switch, n_frag, int(np.count_nonzero(good)), sq_error_m2
