@@ -107,7 +107,8 @@ def _checked(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndarray,
         raise ValueError(f"radius_m and match_m must be >= 0, got match_m={match_m}")
     if np.any((frame < 0) | (frame >= F)) or np.any(ids < 0):
         raise ValueError(f"track_frame must lie in [0, {F}) and track_id be >= 0")
-    if len(np.unique(np.stack([frame, ids]).astype(np.int64), axis=1).T) != K:
+    order = np.lexsort((ids, frame))  # by frame, then id: a repeated pair lies side by side
+    if np.any((np.diff(frame[order]) == 0) & (np.diff(ids[order]) == 0)):
         raise ValueError("track_id: an id has two rows in one frame")
     return truth.astype(float), seen, radius.astype(float), frame, ids, pos.astype(float), \
         confirmed  # fmt: skip
@@ -121,17 +122,19 @@ def score_tracks(truth_pos_m: np.ndarray, present: np.ndarray, radius_m: np.ndar
         truth_pos_m, present, radius_m, track_frame, track_id, track_pos_m, track_confirmed,
         match_m)  # fmt: skip
     F, M = seen.shape
-    confirmed_ids, h_track = np.unique(ids[confirmed], return_inverse=True)  # dense: 0..T-1
-    by_frame = np.argsort(frame[confirmed], kind="stable")
-    bounds = np.searchsorted(frame[confirmed][by_frame], np.arange(F + 1))
-    per_frame = int(np.diff(bounds).max(initial=0))  # the most hypotheses in one frame
+    rows = np.flatnonzero(confirmed)  # the hypotheses, then sorted by frame (stable)
+    rows = rows[np.argsort(frame[rows], kind="stable")]
+    confirmed_ids = np.unique(ids[rows])
+    track = np.searchsorted(confirmed_ids, ids[rows])  # dense: each row's id is confirmed_ids[i]
+    bounds = np.searchsorted(frame[rows], np.arange(F + 1))  # frame f's: bounds[f]:bounds[f+1]
+    per_frame = int((bounds[1:] - bounds[:-1]).max(initial=0))  # the most hypotheses a frame
     n_match, n_fp, n_dont_care, n_switch, n_frag, n_good, sq_error_m2 = _score_frames(
         np.ascontiguousarray(truth), np.ascontiguousarray(seen), radius + match_m, bounds,
-        h_track[by_frame].astype(np.int64), np.ascontiguousarray(pos[confirmed][by_frame]),
-        len(confirmed_ids), assignment_work(M, per_frame))  # fmt: skip
+        track.astype(np.int64, copy=False), pos[rows], len(confirmed_ids),
+        assignment_work(M, per_frame))  # fmt: skip
     n_gt = int(np.count_nonzero(seen))
     return TrackingScore(
-        ground_truth=n_gt, hypotheses=len(h_track), matches=n_match, misses=n_gt - n_match,
+        ground_truth=n_gt, hypotheses=len(rows), matches=n_match, misses=n_gt - n_match,
         false_positives=n_fp, dont_care=n_dont_care, id_switches=n_switch,
         fragmentations=n_frag, confirmed_tracks=len(confirmed_ids),
         false_tracks=len(confirmed_ids) - n_good,
