@@ -87,6 +87,25 @@ def per_algorithm(rows: list[Row]) -> dict[str, Any]:
         "run_time_s": round(
             sum(r["wall_time_s"] for r in rows if r.get("wall_time_s") is not None), 3
         ),
+        "tracking": pooled_tracking([r.get("tracking") or {} for r in fin]),
+    }
+
+
+TRACK_COUNTS = ("ground_truth", "matches", "misses", "false_positives", "id_switches",
+                "fragmentations", "confirmed_tracks", "false_tracks")  # fmt: skip
+
+
+def pooled_tracking(scores: list[dict[str, Any]]) -> dict[str, Any]:
+    """The runs' counts summed, MOTA of the sums, the RMS over every match of every run."""
+    counts = {f: sum(t.get(f) or 0 for t in scores) for f in TRACK_COUNTS}
+    squares = sum((t.get("position_rmse_m") or 0.0) ** 2 * (t.get("matches") or 0)
+                  for t in scores)  # fmt: skip
+    gt, n_matched = counts["ground_truth"], counts["matches"]
+    wrong = counts["misses"] + counts["false_positives"] + counts["id_switches"]
+    return {
+        **counts,
+        "mota": round(1.0 - wrong / gt, 6) if gt else None,
+        "position_rmse_m": round(math.sqrt(squares / n_matched), 6) if n_matched else None,
     }
 
 
@@ -175,7 +194,20 @@ def outcome(i: int, algo: str, sep: float, status: str = "goal_reached", *, coll
         "min_separation_m": sep, "collided": coll, "margin_violated": sep < 2.0,
         "exit_status": status, "wall_time_s": wall,
         "goal_reached_time_s": 9.5 + i if status == "goal_reached" else None,
+        "tracking": made_tracking(i, sep),
     }  # fmt: skip
+
+
+def made_tracking(i: int, sep: float) -> dict[str, Any]:
+    """A run's tracking score, made up (consistent counts); the first encounter's sees
+    nothing (no match: no RMSE; nothing present: no MOTA)."""
+    gt, matched = (0, 0) if i == 0 else (10 + i, 8 + i % 3)
+    fp = i % 2
+    return {"ground_truth": gt, "hypotheses": matched + fp, "matches": matched,
+            "misses": gt - matched, "false_positives": fp, "dont_care": 0, "id_switches": i % 3,
+            "fragmentations": i // 3, "confirmed_tracks": 1 + i % 2, "false_tracks": fp,
+            "position_rmse_m": 0.1 * sep + 0.05 if matched else None,
+            "mota": 1.0 - (gt - matched + fp + i % 3) / gt if gt else None}  # fmt: skip
 
 
 def failed(i: int, algo: str, error: str, rejected: int = 0) -> Row:

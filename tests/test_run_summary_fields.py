@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
 from hexavoid.guidance.command import AVOID
@@ -129,7 +130,15 @@ def test_every_field_is_what_the_trace_shows(case: str, tmp_path: Path) -> None:
     # the same fields, strict JSON, and the one obstacle's own: the summary's, over all
     own = {k: want[k] for k in ("min_separation_m", "min_separation_time_s",
                                 "first_detection_time_s")}  # fmt: skip
-    assert on_disk == json.loads(json.dumps({**s, "obstacles": [own]}))
+    tracking = res.tracking
+    assert tracking is not None
+    assert on_disk == json.loads(json.dumps({**s, "obstacles": [own], "tracking": tracking}))
+    # one obstacle: it is a ground-truth object in each frame it returned points in
+    frames_seen = int(np.count_nonzero(tr["n_visible"][::spf] > 0))
+    assert tracking["ground_truth"] == frames_seen
+    assert tracking["matches"] + tracking["misses"] == frames_seen
+    assert pq.read_table(tmp_path / "tracks.parquet").num_rows == int(
+        np.count_nonzero(~np.isnan(tr.track_log[: -(-n // spf), :, 0])))  # fmt: skip
 
 
 def test_the_cases_cover_each_kind_of_answer() -> None:

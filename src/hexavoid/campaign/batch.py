@@ -8,7 +8,6 @@ plugin's (``spec.plugin``, flown by the object ``plugin``): ``"PluginError: <its
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -102,10 +101,7 @@ def scenario_rows(
             outcome = {k: result.summary[k] for k in _OUTCOME}
             outcome["obstacles"] = [{**o, **of} for o, of in zip(
                 row["obstacles"], result.obstacles, strict=True)]  # fmt: skip
-            tracking = result.tracking
-            outcome["tracking"] = None if tracking is None else {
-                k: None if isinstance(v, float) and math.isnan(v) else v
-                for k, v in tracking.items()}  # fmt: skip
+            outcome["tracking"] = result.tracking
             outcome["separation_m"] = result.trace["separation_m"][:: spec.series_stride].astype(
                 np.float32
             )

@@ -23,7 +23,7 @@ __all__ = ["wilson_interval", "mcnemar_p", "summarise", "SUMMARY_COLUMNS"]
 SUMMARY_COLUMNS = [
     "excluded", "rejected_draws", "collided", "margin_violated", "min_separation_m",
     "exit_status", "goal_reached_time_s", "error", "wall_time_s", "bound_min_separation_m",
-    "bound_slack_s", "n_obstacles",
+    "bound_slack_s", "n_obstacles", "tracking",
 ]  # fmt: skip
 SLACK_AVOIDABLE_S = 1.0  # an encounter whose bound has this much slack should never collide
 _Z95 = 1.959963984540054  # scipy.stats.norm.ppf(0.975)

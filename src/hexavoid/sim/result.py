@@ -147,14 +147,15 @@ class SimResult:
         """The run's confirmed tracks scored against its obstacles after the run (CLEAR-MOT:
         :func:`hexavoid.sim.track_table.tracking_score`): ``confirmed_tracks``,
         ``false_tracks``, ``id_switches``, ``fragmentations``, ``position_rmse_m``, ``mota``
-        and the counts they come from (NaN where undefined: no match, no obstacle seen).
-        None for a trace without a track log."""
+        and the counts they come from (None where undefined: ``position_rmse_m`` without a
+        match, ``mota`` when no obstacle was seen). None for a trace without a track log."""
         if getattr(self.trace, "track_log", None) is None:
             return None
         from hexavoid.sim.track_table import tracking_score  # the kernels' module, not needed
         # by the store and figures, which read results without the frame loop
 
-        return tracking_score(self.trace, self.frame_period_s).as_dict()
+        score = tracking_score(self.trace, self.frame_period_s).as_dict()
+        return {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in score.items()}
 
     def tracks_arrow(self) -> pa.Table:
         """The run's tracks as a pyarrow table (``tracks.parquet``), one row per live track a
