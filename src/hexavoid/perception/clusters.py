@@ -1,43 +1,24 @@
 """Euclidean clustering of a LiDAR frame's cloud: the objects of issue 16, compiled.
 
-Two points are connected when their distance is at most the tolerance ``tol_m``
-(``dx*dx + dy*dy + dz*dz <= tol_m * tol_m`` in floating point: points exactly ``tol_m`` apart
-connect); a cluster is a connected component of that graph, kept when it has at least
-``min_points`` points, else its points are noise (label -1).
-
-The search is near linear: every point goes into a voxel of side ``tol_m`` (a little more,
-:data:`SIDE_MARGIN`, so that rounding of the voxel coordinates never puts two connected points
-two voxels apart: exact for a cloud less than about 4e9 voxels across), voxels are found by an
-open-addressing hash of their integer coordinates, and a union-find forest joins the points of
-a voxel with those of itself and its 26 neighbours (13 offsets, each pair of voxels once),
-checking a distance only between points not yet in one component. Its cost is O(n) for a
-bounded number of points a voxel, as a LiDAR's surface returns are.
-
-Everything of the cloud's size lives in a :class:`ClusterWork` made once
-(:func:`cluster_work`); :func:`clusters_into` fills it in place and returns the number of
-clusters. Clusters are numbered in the order of their first point; ``order`` lists each
-cluster's points (ascending index) cluster after cluster, ``grouped`` holds those points, and
-cluster ``c`` is ``grouped[starts[c]:starts[c + 1]]``.
+DRAFT
 """
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
-from hexavoid.jit import njit
+from hexavoid.jit import njit, njit_inline
 
 __all__ = ["ClusterWork", "cluster_work", "clusters_into", "SIDE_MARGIN", "NOISE"]
 
-SIDE_MARGIN = 1e-6  # the voxel side is tol_m * (1 + SIDE_MARGIN)
+SIDE_MARGIN = 1e-6  # the voxel side is tol_m * (1 + SIDE_MARGIN), or more (_CELLS)
 NOISE = -1  # the label of a point of a cluster smaller than min_points
-_EMPTY = -1
-_AXIS = (1 << 21) - 1
+_CELLS = float(1 << 20)  # the most voxels across the cloud along an axis
+_LAST = 1 << 62  # a key after every voxel's
 # the 13 voxel offsets after (0, 0, 0) in lexicographic order (each neighbouring pair once),
-# faces first, then edges, then corners: most pairs of a surface's voxels are joined through
-# their faces before their corners are met, and then cost one find each
+# faces first, then edges, then corners
 _HALF = np.array(sorted(((a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)
                          if (a, b, c) > (0, 0, 0)), key=lambda o: (sum(map(abs, o)), o)),
                  dtype=np.int64)  # fmt: skip
@@ -46,12 +27,16 @@ _HALF = np.array(sorted(((a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c
 class ClusterWork(NamedTuple):
     """The scratch and output arrays of :func:`clusters_into` for clouds of up to n points."""
 
-    voxel_key: np.ndarray  # (n,) int64: a voxel's packed coordinates; then component sizes
-    voxel_of: np.ndarray  # (n,) int64: a point's voxel; then its place in voxel order
-    voxel_start: np.ndarray  # (n + 1,) int64: a voxel's range in voxel order
-    table: np.ndarray  # (2^k >= 2n, 2) int64: hash rows [key, voxel] or -1; then clusters
-    parent: np.ndarray  # (n,) int64: the union-find forest over places (a root: the least)
+    key: np.ndarray  # (n,) int64: a point's voxel key; radix sort's keys
+    key2: np.ndarray  # (n,) int64: radix sort's other keys; then component sizes
+    perm: np.ndarray  # (n,) int64: radix sort's points; then a place's point
+    perm2: np.ndarray  # (n,) int64: radix sort's other points; then a root's first point
+    count: np.ndarray  # (4n,) int64: radix sort's counts; then a point's root, if first
+    vkey: np.ndarray  # (n + 1,) int64: each voxel's key, ascending, then _LAST
+    start: np.ndarray  # (n + 1,) int64: a voxel's places; then cluster fill
+    box: np.ndarray  # (n, 6) float: a voxel's points' least and greatest x, y, z
     whole: np.ndarray  # (n,) bool: a voxel's points are one component after its own pairs
+    parent: np.ndarray  # (n,) int64: the union-find forest over places (a root: the least)
     labels: np.ndarray  # output (n,) int64: a point's cluster, or NOISE
     order: np.ndarray  # output (n,) int64: clustered points, cluster after cluster
     starts: np.ndarray  # output (n + 1,) int64: cluster c is order[starts[c]:starts[c + 1]]
@@ -61,33 +46,131 @@ class ClusterWork(NamedTuple):
 def cluster_work(n_max: int) -> ClusterWork:
     """The arrays of :func:`clusters_into` for clouds of up to ``n_max`` points (made once)."""
     n = max(1, n_max)
-    size = 1 << (2 * n - 1).bit_length()
     i64 = np.int64
-    return ClusterWork(np.empty(n, i64), np.empty(n, i64), np.empty(n + 1, i64),
-                       np.empty((size, 2), i64), np.empty(n, i64), np.empty(n, np.bool_),
+    return ClusterWork(np.empty(n, i64), np.empty(n, i64), np.empty(n, i64), np.empty(n, i64),
+                       np.empty(4 * n, i64), np.empty(n + 1, i64), np.empty(n + 1, i64),
+                       np.empty((n, 6)), np.empty(n, np.bool_), np.empty(n, i64),
                        np.empty(n, i64), np.empty(n, i64), np.empty(n + 1, i64),
                        np.empty((n, 3)))  # fmt: skip
 
 
 @njit
-def _key(kx: int, ky: int, kz: int) -> int:
-    """A voxel's coordinates packed in 21 bits each: coordinates 2^21 apart share a key,
-    which only adds candidate pairs (every pair is checked by its distance)."""
-    return ((kx & _AXIS) << 42) | ((ky & _AXIS) << 21) | (kz & _AXIS)
+def _bits(x: int) -> int:
+    b = 0
+    while x > 0:
+        x >>= 1
+        b += 1
+    return b
 
 
 @njit
-def _lookup(table: np.ndarray, mask: int, key: int) -> int:
-    """The slot of ``key`` in the open-addressing ``table`` (rows [key, voxel]), or of the
-    empty row where it would go."""
-    s = (((key >> 42) * 73856093) ^ (((key >> 21) & _AXIS) * 19349663)
-         ^ ((key & _AXIS) * 83492791)) & mask  # fmt: skip
-    while table[s, 0] != key and table[s, 1] != _EMPTY:
-        s = (s + 1) & mask
-    return s
+def _keys(P: np.ndarray, tol_m: float, key: np.ndarray) -> tuple[int, int, int]:
+    """Each point's voxel key; returns the number of keys and the strides of y and x."""
+    n = P.shape[0]
+    lx, ly, lz = P[0, 0], P[0, 1], P[0, 2]
+    hx, hy, hz = lx, ly, lz
+    for i in range(1, n):
+        x, y, z = P[i, 0], P[i, 1], P[i, 2]
+        lx, ly, lz = min(lx, x), min(ly, y), min(lz, z)
+        hx, hy, hz = max(hx, x), max(hy, y), max(hz, z)
+    side = tol_m * (1.0 + SIDE_MARGIN)
+    ext = max(hx - lx, hy - ly, hz - lz)
+    if ext > side * _CELLS:
+        side = ext / _CELLS
+    inv = 1.0 / side
+    ny = int((hy - ly) * inv) + 3  # y and z padded by one voxel each side
+    nz = int((hz - lz) * inv) + 3
+    nx = int((hx - lx) * inv) + 1
+    for i in range(n):
+        key[i] = ((int((P[i, 0] - lx) * inv) * ny + int((P[i, 1] - ly) * inv) + 1) * nz
+                  + int((P[i, 2] - lz) * inv) + 1)  # fmt: skip
+    return nx * ny * nz, ny * nz, nz
 
 
 @njit
+def _sort(n: int, n_keys: int, w: ClusterWork) -> tuple[np.ndarray, np.ndarray]:
+    """LSD radix sort of the points by key; returns the sorted keys and points."""
+    bits = _bits(n_keys - 1)
+    passes = max(1, -(-bits // (_bits(n) + 1)))
+    b = -(-bits // passes)
+    size = 1 << b
+    mask = size - 1
+    sk, si, dk, di = w.key, w.perm2, w.key2, w.perm
+    for i in range(n):
+        si[i] = i
+    c = w.count
+    shift = 0
+    for _ in range(passes):
+        for d in range(size):
+            c[d] = 0
+        for i in range(n):
+            c[(sk[i] >> shift) & mask] += 1
+        total = 0
+        for d in range(size):
+            t = c[d]
+            c[d] = total
+            total += t
+        for i in range(n):
+            k = sk[i]
+            d = (k >> shift) & mask
+            j = c[d]
+            c[d] = j + 1
+            dk[j], di[j] = k, si[i]
+        sk, dk, si, di = dk, sk, di, si
+        shift += b
+    return sk, si
+
+
+@njit
+def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: ClusterWork) -> int:
+    """Copy the points into ``w.grouped`` in voxel order, find each voxel's places, box and
+    in-voxel components; return the number of voxels."""
+    n = P.shape[0]
+    Q, vs, parent = w.grouped, w.start, w.parent
+    nv = 0
+    for k in range(n):
+        i = si[k]
+        Q[k, 0], Q[k, 1], Q[k, 2] = P[i, 0], P[i, 1], P[i, 2]
+        w.perm[k] = i
+        if k == 0 or sk[k] != sk[k - 1]:
+            w.vkey[nv], vs[nv] = sk[k], k
+            nv += 1
+    w.vkey[nv], vs[nv] = _LAST, n
+    for v in range(nv):
+        s, e = vs[v], vs[v + 1]
+        lx, ly, lz = Q[s, 0], Q[s, 1], Q[s, 2]
+        hx, hy, hz = lx, ly, lz
+        for k in range(s + 1, e):
+            x, y, z = Q[k, 0], Q[k, 1], Q[k, 2]
+            lx, ly, lz = min(lx, x), min(ly, y), min(lz, z)
+            hx, hy, hz = max(hx, x), max(hy, y), max(hz, z)
+        box = w.box
+        box[v, 0], box[v, 1], box[v, 2], box[v, 3], box[v, 4], box[v, 5] = lx, ly, lz, hx, hy, hz
+        dx, dy, dz = hx - lx, hy - ly, hz - lz
+        if dx * dx + dy * dy + dz * dz <= tol2:  # every pair connects
+            for k in range(s, e):
+                parent[k] = s
+            w.whole[v] = True
+            continue
+        for k in range(s, e):
+            parent[k] = k
+        joins = 0
+        for a in range(s, e):
+            for b in range(a + 1, e):
+                ra, rb = parent[a], parent[b]
+                if ra != rb:
+                    dx, dy, dz = Q[a, 0] - Q[b, 0], Q[a, 1] - Q[b, 1], Q[a, 2] - Q[b, 2]
+                    if dx * dx + dy * dy + dz * dz <= tol2:
+                        lo, hi = min(ra, rb), max(ra, rb)
+                        for k in range(s, e):
+                            if parent[k] == hi:
+                                parent[k] = lo
+                        joins += 1
+        w.whole[v] = joins == e - s - 1
+    return nv
+
+
+@njit_inline
 def _find(parent: np.ndarray, i: int) -> int:
     while parent[i] != i:  # path halving
         parent[i] = parent[parent[i]]
@@ -95,112 +178,73 @@ def _find(parent: np.ndarray, i: int) -> int:
     return i
 
 
-@njit
-def _link(Q: np.ndarray, parent: np.ndarray, p: int, q: int, tol2: float) -> None:
-    """Join the components of points p and q when they are not joined and p, q connect."""
-    rp, rq = _find(parent, p), _find(parent, q)
-    if rp == rq:
+@njit_inline
+def _gap2(box: np.ndarray, u: int, x: float, y: float, z: float) -> float:
+    """A lower bound of the computed squared distance of (x, y, z) to any point of voxel u."""
+    dx = max(box[u, 0] - x, x - box[u, 3], 0.0)
+    dy = max(box[u, 1] - y, y - box[u, 4], 0.0)
+    dz = max(box[u, 2] - z, z - box[u, 5], 0.0)
+    return dx * dx + dy * dy + dz * dz
+
+
+@njit_inline
+def _meet(Q: np.ndarray, parent: np.ndarray, vs: np.ndarray, box: np.ndarray,
+          whole: np.ndarray, tol2: float, v: int, u: int) -> None:  # fmt: skip
+    """Join the components of voxels v and u (not yet one) through their connecting pairs."""
+    s, e, t, f = vs[v], vs[v + 1], vs[u], vs[u + 1]
+    dx = max(box[u, 0] - box[v, 3], box[v, 0] - box[u, 3], 0.0)
+    dy = max(box[u, 1] - box[v, 4], box[v, 1] - box[u, 4], 0.0)
+    dz = max(box[u, 2] - box[v, 5], box[v, 2] - box[u, 5], 0.0)
+    if dx * dx + dy * dy + dz * dz > tol2:
         return
-    dx, dy, dz = Q[p, 0] - Q[q, 0], Q[p, 1] - Q[q, 1], Q[p, 2] - Q[q, 2]
-    if dx * dx + dy * dy + dz * dz <= tol2:
-        parent[max(rp, rq)] = min(rp, rq)
-
-
-@njit
-def _voxelise(P: np.ndarray, side: float, w: ClusterWork, mask: int) -> int:
-    """Put each point into its voxel (coordinates from the cloud's least corner), copy the
-    points into ``w.grouped`` voxel after voxel (``w.voxel_of`` then holds a point's place
-    there) and return the number of voxels."""
-    n = P.shape[0]
-    lo = np.empty(3)
-    for a in range(3):
-        lo[a] = P[0, a]
-    for i in range(1, n):
-        for a in range(3):
-            lo[a] = min(lo[a], P[i, a])
-    for s in range(mask + 1):
-        w.table[s, 0], w.table[s, 1] = _EMPTY, _EMPTY
-    nv = 0
-    for i in range(n):
-        key = _key(int(math.floor((P[i, 0] - lo[0]) / side)),
-                   int(math.floor((P[i, 1] - lo[1]) / side)),
-                   int(math.floor((P[i, 2] - lo[2]) / side)))  # fmt: skip
-        s = _lookup(w.table, mask, key)
-        if w.table[s, 1] == _EMPTY:
-            w.table[s, 0], w.table[s, 1] = key, nv
-            w.voxel_key[nv] = key
-            nv += 1
-        w.voxel_of[i] = w.table[s, 1]
-    vs = w.voxel_start
-    for v in range(nv + 1):
-        vs[v] = 0
-    for i in range(n):
-        vs[w.voxel_of[i] + 1] += 1
-    for v in range(nv):
-        vs[v + 1] += vs[v]
-    for i in range(n):  # vs[v] runs ahead while filling, then is shifted back
-        v = w.voxel_of[i]
-        k = vs[v]
-        w.voxel_of[i] = k
-        for a in range(3):
-            w.grouped[k, a] = P[i, a]
-        vs[v] = k + 1
-    for v in range(nv, 0, -1):
-        vs[v] = vs[v - 1]
-    vs[0] = 0
-    return nv
-
-
-@njit
-def _joined(Q: np.ndarray, tol2: float, parent: np.ndarray, s: int, e: int, t: int,
-            u: int) -> None:  # fmt: skip
-    """Join the components of the points ``Q[s:e]`` and ``Q[t:u]`` (each set within one
-    component) at the first pair that connects, if one does."""
-    for p in range(s, e):
-        for q in range(t, u):
-            dx, dy, dz = Q[p, 0] - Q[q, 0], Q[p, 1] - Q[q, 1], Q[p, 2] - Q[q, 2]
-            if dx * dx + dy * dy + dz * dz <= tol2:
-                rp, rq = _find(parent, p), _find(parent, q)
-                parent[max(rp, rq)] = min(rp, rq)
-                return
-
-
-@njit
-def _join(tol2: float, w: ClusterWork, mask: int, nv: int) -> None:
-    """Union-find over the points of each voxel (in ``w.grouped``) against itself, then
-    against its 13 later neighbours, one offset at a time (in ``_HALF``'s order). A voxel
-    whose points are one component after the first pass (``whole``) meets a whole neighbour
-    by one find each, and by a distance search only when their components differ."""
-    Q, parent, vs, whole = w.grouped, w.parent, w.voxel_start, w.whole
-    for k in range(vs[nv]):
-        parent[k] = k
-    for v in range(nv):
-        s, e = vs[v], vs[v + 1]
+    if whole[v] and whole[u]:
+        ra, rb = _find(parent, s), _find(parent, t)
+        dx = max(box[u, 3] - box[v, 0], box[v, 3] - box[u, 0])
+        dy = max(box[u, 4] - box[v, 1], box[v, 4] - box[u, 1])
+        dz = max(box[u, 5] - box[v, 2], box[v, 5] - box[u, 2])
+        if dx * dx + dy * dy + dz * dz <= tol2:
+            parent[max(ra, rb)] = min(ra, rb)
+            return
         for a in range(s, e):
-            for b in range(a + 1, e):
-                _link(Q, parent, a, b, tol2)
-        r = _find(parent, s)
-        whole[v] = True
-        for a in range(s + 1, e):
-            if _find(parent, a) != r:
-                whole[v] = False
-                break
+            x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
+            if _gap2(box, u, x, y, z) > tol2:
+                continue
+            for b in range(t, f):
+                dx, dy, dz = x - Q[b, 0], y - Q[b, 1], z - Q[b, 2]
+                if dx * dx + dy * dy + dz * dz <= tol2:
+                    parent[max(ra, rb)] = min(ra, rb)
+                    return
+        return
+    for a in range(s, e):
+        x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
+        if _gap2(box, u, x, y, z) > tol2:
+            continue
+        for b in range(t, f):
+            ra, rb = _find(parent, a), _find(parent, b)
+            if ra != rb:
+                dx, dy, dz = x - Q[b, 0], y - Q[b, 1], z - Q[b, 2]
+                if dx * dx + dy * dy + dz * dz <= tol2:
+                    parent[max(ra, rb)] = min(ra, rb)
+
+
+@njit
+def _join(tol2: float, w: ClusterWork, nv: int, nyz: int, nz: int) -> None:
+    """Meet each voxel with its 13 later neighbours, one offset at a time (faces first),
+    finding them by a sweep over the ascending keys; two whole voxels already of one
+    component are passed by one find each."""
+    Q, parent, vs, box, whole, vkey = w.grouped, w.parent, w.start, w.box, w.whole, w.vkey
     for o in range(_HALF.shape[0]):
+        off = _HALF[o, 0] * nyz + _HALF[o, 1] * nz + _HALF[o, 2]
+        j = 0
         for v in range(nv):
-            s, e = vs[v], vs[v + 1]
-            key = w.voxel_key[v]
-            u = w.table[_lookup(w.table, mask, _key((key >> 42) + _HALF[o, 0],
-                                                    ((key >> 21) & _AXIS) + _HALF[o, 1],
-                                                    (key & _AXIS) + _HALF[o, 2])), 1]  # fmt: skip
-            if u == _EMPTY:
+            t = vkey[v] + off
+            while vkey[j] < t:
+                j += 1
+            if vkey[j] != t:
                 continue
-            if whole[v] and whole[u]:
-                if _find(parent, s) != _find(parent, vs[u]):
-                    _joined(Q, tol2, parent, s, e, vs[u], vs[u + 1])
+            if whole[v] and whole[j] and _find(parent, vs[v]) == _find(parent, vs[j]):
                 continue
-            for a in range(s, e):
-                for b in range(vs[u], vs[u + 1]):
-                    _link(Q, parent, a, b, tol2)
+            _meet(Q, parent, vs, box, whole, tol2, v, j)
 
 
 @njit
@@ -208,30 +252,41 @@ def _label(P: np.ndarray, min_points: int, w: ClusterWork) -> int:
     """Number the components of at least ``min_points`` points in the order of their first
     point, label every point and group the clustered ones; return the number of clusters."""
     n = P.shape[0]
-    place, parent = w.voxel_of, w.parent
-    size, cluster_of, fill = w.voxel_key, w.table[:, 0], w.voxel_start  # free now
+    parent, perm, size, first, head = w.parent, w.perm, w.key2, w.perm2, w.count
     for k in range(n):  # roots precede their points: full compression in one pass
-        parent[k] = parent[parent[k]]
-        size[k], cluster_of[k] = 0, NOISE
+        r = parent[parent[k]]
+        parent[k] = r
+        i = perm[k]
+        if r == k:
+            size[k], first[k] = 1, i
+        else:
+            size[r] += 1
+            first[r] = min(first[r], i)
+        head[i] = -1
     for k in range(n):
-        size[parent[k]] += 1
+        if parent[k] == k:
+            if size[k] >= min_points:
+                head[first[k]] = k
+            else:
+                first[k] = NOISE
     nc = 0
+    fill = w.start
     w.starts[0] = 0
     for i in range(n):
-        r = parent[place[i]]
-        if size[r] >= min_points and cluster_of[r] == NOISE:
-            cluster_of[r] = nc
+        r = head[i]
+        if r >= 0:
+            first[r] = nc
             w.starts[nc + 1] = w.starts[nc] + size[r]
             fill[nc] = w.starts[nc]
             nc += 1
+    for k in range(n):
+        w.labels[perm[k]] = first[parent[k]]
     for i in range(n):
-        c = cluster_of[parent[place[i]]]
-        w.labels[i] = c
+        c = w.labels[i]
         if c != NOISE:
             k = fill[c]
             w.order[k] = i
-            for a in range(3):
-                w.grouped[k, a] = P[i, a]
+            w.grouped[k, 0], w.grouped[k, 1], w.grouped[k, 2] = P[i, 0], P[i, 1], P[i, 2]
             fill[c] = k + 1
     return nc
 
@@ -246,10 +301,9 @@ def clusters_into(P: np.ndarray, tol_m: float, min_points: int, w: ClusterWork) 
     w.starts[0] = 0
     if n == 0:
         return 0
-    mask = 1
-    while mask < 2 * n:
-        mask *= 2
-    mask -= 1
-    nv = _voxelise(P, tol_m * (1.0 + SIDE_MARGIN), w, mask)
-    _join(tol_m * tol_m, w, mask, nv)
+    n_keys, nyz, nz = _keys(P, tol_m, w.key)
+    sk, si = _sort(n, n_keys, w)
+    tol2 = tol_m * tol_m
+    nv = _voxels(P, tol2, sk, si, w)
+    _join(tol2, w, nv, nyz, nz)
     return _label(P, min_points, w)
