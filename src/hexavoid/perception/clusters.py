@@ -17,26 +17,24 @@ SIDE_MARGIN = 1e-6  # the voxel side is tol_m * (1 + SIDE_MARGIN), or more (_CEL
 NOISE = -1  # the label of a point of a cluster smaller than min_points
 _CELLS = float(1 << 20)  # the most voxels across the cloud along an axis
 _LAST = 1 << 62  # a key after every voxel's
-# the 13 voxel offsets after (0, 0, 0) in lexicographic order (each neighbouring pair once),
-# faces first, then edges, then corners
-_HALF = np.array(sorted(((a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)
-                         if (a, b, c) > (0, 0, 0)), key=lambda o: (sum(map(abs, o)), o)),
-                 dtype=np.int64)  # fmt: skip
+# the (x, y) offsets of the four later columns of voxels, faces first
+_COLUMNS = np.array([(0, 1), (1, 0), (1, -1), (1, 1)], dtype=np.int64)
 
 
 class ClusterWork(NamedTuple):
     """The scratch and output arrays of :func:`clusters_into` for clouds of up to n points."""
 
     key: np.ndarray  # (n,) int64: a point's voxel key; radix sort's keys
-    key2: np.ndarray  # (n,) int64: radix sort's other keys; then component sizes
+    key2: np.ndarray  # (n,) int64: radix sort's other keys
     perm: np.ndarray  # (n,) int64: radix sort's points; then a place's point
-    perm2: np.ndarray  # (n,) int64: radix sort's other points; then a root's first point
-    count: np.ndarray  # (4n,) int64: radix sort's counts; then a point's root, if first
-    vkey: np.ndarray  # (n + 1,) int64: each voxel's key, ascending, then _LAST
+    perm2: np.ndarray  # (n,) int64: radix sort's other points
+    count: np.ndarray  # (4n,) int64: radix sort's counts; then a root's cluster
+    vkey: np.ndarray  # (n + 3,) int64: each voxel's key, ascending, then _LAST three times
     start: np.ndarray  # (n + 1,) int64: a voxel's places; then cluster fill
     box: np.ndarray  # (n, 6) float: a voxel's points' least and greatest x, y, z
     whole: np.ndarray  # (n,) bool: a voxel's points are one component after its own pairs
-    parent: np.ndarray  # (n,) int64: the union-find forest over places (a root: the least)
+    parent: np.ndarray  # (2n,) int64: the union-find forest over nodes (a root: the least)
+    size: np.ndarray  # (2n,) int64: a root's number of points
     labels: np.ndarray  # output (n,) int64: a point's cluster, or NOISE
     order: np.ndarray  # output (n,) int64: clustered points, cluster after cluster
     starts: np.ndarray  # output (n + 1,) int64: cluster c is order[starts[c]:starts[c + 1]]
@@ -48,10 +46,10 @@ def cluster_work(n_max: int) -> ClusterWork:
     n = max(1, n_max)
     i64 = np.int64
     return ClusterWork(np.empty(n, i64), np.empty(n, i64), np.empty(n, i64), np.empty(n, i64),
-                       np.empty(4 * n, i64), np.empty(n + 1, i64), np.empty(n + 1, i64),
-                       np.empty((n, 6)), np.empty(n, np.bool_), np.empty(n, i64),
-                       np.empty(n, i64), np.empty(n, i64), np.empty(n + 1, i64),
-                       np.empty((n, 3)))  # fmt: skip
+                       np.empty(4 * n, i64), np.empty(n + 3, i64), np.empty(n + 1, i64),
+                       np.empty((n, 6)), np.empty(n, np.bool_), np.empty(2 * n, i64),
+                       np.empty(2 * n, i64), np.empty(n, i64), np.empty(n, i64),
+                       np.empty(n + 1, i64), np.empty((n, 3)))  # fmt: skip
 
 
 @njit
@@ -78,12 +76,10 @@ def _keys(P: np.ndarray, tol_m: float, key: np.ndarray) -> tuple[int, int, int]:
     if ext > side * _CELLS:
         side = ext / _CELLS
     inv = 1.0 / side
-    ny = int((hy - ly) * inv) + 3  # y and z padded by one voxel each side
-    nz = int((hz - lz) * inv) + 3
-    nx = int((hx - lx) * inv) + 1
+    nx, ny, nz = int((hx - lx) * inv) + 1, int((hy - ly) * inv) + 1, int((hz - lz) * inv) + 1
     for i in range(n):
-        key[i] = ((int((P[i, 0] - lx) * inv) * ny + int((P[i, 1] - ly) * inv) + 1) * nz
-                  + int((P[i, 2] - lz) * inv) + 1)  # fmt: skip
+        key[i] = ((int((P[i, 0] - lx) * inv) * ny + int((P[i, 1] - ly) * inv)) * nz
+                  + int((P[i, 2] - lz) * inv))  # fmt: skip
     return nx * ny * nz, ny * nz, nz
 
 
@@ -126,7 +122,7 @@ def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: Clust
     """Copy the points into ``w.grouped`` in voxel order, find each voxel's places, box and
     in-voxel components; return the number of voxels."""
     n = P.shape[0]
-    Q, vs, parent = w.grouped, w.start, w.parent
+    Q, vs, box = w.grouped, w.start, w.box
     nv = 0
     for k in range(n):
         i = si[k]
@@ -135,7 +131,7 @@ def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: Clust
         if k == 0 or sk[k] != sk[k - 1]:
             w.vkey[nv], vs[nv] = sk[k], k
             nv += 1
-    w.vkey[nv], vs[nv] = _LAST, n
+    w.vkey[nv], w.vkey[nv + 1], w.vkey[nv + 2], vs[nv] = _LAST, _LAST, _LAST, n
     for v in range(nv):
         s, e = vs[v], vs[v + 1]
         lx, ly, lz = Q[s, 0], Q[s, 1], Q[s, 2]
@@ -144,30 +140,48 @@ def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: Clust
             x, y, z = Q[k, 0], Q[k, 1], Q[k, 2]
             lx, ly, lz = min(lx, x), min(ly, y), min(lz, z)
             hx, hy, hz = max(hx, x), max(hy, y), max(hz, z)
-        box = w.box
         box[v, 0], box[v, 1], box[v, 2], box[v, 3], box[v, 4], box[v, 5] = lx, ly, lz, hx, hy, hz
-        dx, dy, dz = hx - lx, hy - ly, hz - lz
-        if dx * dx + dy * dy + dz * dz <= tol2:  # every pair connects
-            for k in range(s, e):
-                parent[k] = s
-            w.whole[v] = True
-            continue
-        for k in range(s, e):
-            parent[k] = k
-        joins = 0
-        for a in range(s, e):
-            for b in range(a + 1, e):
-                ra, rb = parent[a], parent[b]
-                if ra != rb:
-                    dx, dy, dz = Q[a, 0] - Q[b, 0], Q[a, 1] - Q[b, 1], Q[a, 2] - Q[b, 2]
-                    if dx * dx + dy * dy + dz * dz <= tol2:
-                        lo, hi = min(ra, rb), max(ra, rb)
-                        for k in range(s, e):
-                            if parent[k] == hi:
-                                parent[k] = lo
-                        joins += 1
-        w.whole[v] = joins == e - s - 1
+        w.whole[v] = _star(Q, s, e, 0.5 * (lx + hx), 0.5 * (ly + hy), 0.5 * (lz + hz), tol2)
+        if not w.whole[v]:
+            w.whole[v] = _own_pairs(Q, w.parent, nv, s, e, tol2)
     return nv
+
+
+@njit
+def _star(Q: np.ndarray, s: int, e: int, cx: float, cy: float, cz: float, tol2: float) -> bool:
+    """Whether the point of ``Q[s:e]`` nearest (cx, cy, cz) connects with every other."""
+    c, best = s, np.inf
+    for k in range(s, e):
+        dx, dy, dz = Q[k, 0] - cx, Q[k, 1] - cy, Q[k, 2] - cz
+        d = dx * dx + dy * dy + dz * dz
+        if d < best:
+            c, best = k, d
+    ok = True
+    for k in range(s, e):
+        dx, dy, dz = Q[k, 0] - Q[c, 0], Q[k, 1] - Q[c, 1], Q[k, 2] - Q[c, 2]
+        ok &= dx * dx + dy * dy + dz * dz <= tol2
+    return ok
+
+
+@njit
+def _own_pairs(Q: np.ndarray, parent: np.ndarray, nv: int, s: int, e: int, tol2: float) -> bool:
+    """Join the points of ``Q[s:e]`` (nodes ``nv + s`` to ``nv + e - 1``) by all their pairs,
+    each point's parent its component's root; return whether they are one component."""
+    for k in range(nv + s, nv + e):
+        parent[k] = k
+    joins = 0
+    for a in range(s, e):
+        for b in range(a + 1, e):
+            ra, rb = parent[nv + a], parent[nv + b]
+            if ra != rb:
+                dx, dy, dz = Q[a, 0] - Q[b, 0], Q[a, 1] - Q[b, 1], Q[a, 2] - Q[b, 2]
+                if dx * dx + dy * dy + dz * dz <= tol2:
+                    lo, hi = min(ra, rb), max(ra, rb)
+                    for k in range(nv + s, nv + e):
+                        if parent[k] == hi:
+                            parent[k] = lo
+                    joins += 1
+    return joins == e - s - 1
 
 
 @njit_inline
@@ -178,116 +192,111 @@ def _find(parent: np.ndarray, i: int) -> int:
     return i
 
 
-@njit_inline
-def _gap2(box: np.ndarray, u: int, x: float, y: float, z: float) -> float:
-    """A lower bound of the computed squared distance of (x, y, z) to any point of voxel u."""
-    dx = max(box[u, 0] - x, x - box[u, 3], 0.0)
-    dy = max(box[u, 1] - y, y - box[u, 4], 0.0)
-    dz = max(box[u, 2] - z, z - box[u, 5], 0.0)
-    return dx * dx + dy * dy + dz * dz
-
-
-@njit_inline
+@njit
 def _meet(Q: np.ndarray, parent: np.ndarray, vs: np.ndarray, box: np.ndarray,
-          whole: np.ndarray, tol2: float, v: int, u: int) -> None:  # fmt: skip
-    """Join the components of voxels v and u (not yet one) through their connecting pairs."""
-    s, e, t, f = vs[v], vs[v + 1], vs[u], vs[u + 1]
-    dx = max(box[u, 0] - box[v, 3], box[v, 0] - box[u, 3], 0.0)
-    dy = max(box[u, 1] - box[v, 4], box[v, 1] - box[u, 4], 0.0)
-    dz = max(box[u, 2] - box[v, 5], box[v, 2] - box[u, 5], 0.0)
+          whole: np.ndarray, tol2: float, nv: int, v: int, u: int) -> None:  # fmt: skip
+    """Join the components of voxels v and u (not both whole and of one component) through
+    their connecting pairs. Boxes decide first: a pair's computed distance is at least that
+    of its voxels' boxes' gap and at most that of their span (rounding is monotone)."""
+    vlx, vly, vlz, vhx, vhy, vhz = box[v, 0], box[v, 1], box[v, 2], box[v, 3], box[v, 4], box[v, 5]
+    ulx, uly, ulz, uhx, uhy, uhz = box[u, 0], box[u, 1], box[u, 2], box[u, 3], box[u, 4], box[u, 5]
+    dx, dy, dz = max(ulx - vhx, vlx - uhx, 0.0), max(uly - vhy, vly - uhy, 0.0), max(ulz - vhz, vlz - uhz, 0.0)
     if dx * dx + dy * dy + dz * dz > tol2:
         return
-    if whole[v] and whole[u]:
-        ra, rb = _find(parent, s), _find(parent, t)
-        dx = max(box[u, 3] - box[v, 0], box[v, 3] - box[u, 0])
-        dy = max(box[u, 4] - box[v, 1], box[v, 4] - box[u, 1])
-        dz = max(box[u, 5] - box[v, 2], box[v, 5] - box[u, 2])
+    s, e, t, f = vs[v], vs[v + 1], vs[u], vs[u + 1]
+    both = whole[v] and whole[u]
+    if both:
+        dx, dy, dz = max(uhx - vlx, vhx - ulx), max(uhy - vly, vhy - uly), max(uhz - vlz, vhz - ulz)
         if dx * dx + dy * dy + dz * dz <= tol2:
+            ra, rb = _find(parent, v), _find(parent, u)
             parent[max(ra, rb)] = min(ra, rb)
             return
-        for a in range(s, e):
-            x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
-            if _gap2(box, u, x, y, z) > tol2:
-                continue
-            for b in range(t, f):
-                dx, dy, dz = x - Q[b, 0], y - Q[b, 1], z - Q[b, 2]
-                if dx * dx + dy * dy + dz * dz <= tol2:
-                    parent[max(ra, rb)] = min(ra, rb)
-                    return
-        return
     for a in range(s, e):
         x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
-        if _gap2(box, u, x, y, z) > tol2:
+        dx, dy, dz = max(ulx - x, x - uhx, 0.0), max(uly - y, y - uhy, 0.0), max(ulz - z, z - uhz, 0.0)
+        if dx * dx + dy * dy + dz * dz > tol2:
             continue
+        na = v if whole[v] else nv + a
         for b in range(t, f):
-            ra, rb = _find(parent, a), _find(parent, b)
+            ra, rb = _find(parent, na), _find(parent, u if whole[u] else nv + b)
             if ra != rb:
                 dx, dy, dz = x - Q[b, 0], y - Q[b, 1], z - Q[b, 2]
                 if dx * dx + dy * dy + dz * dz <= tol2:
                     parent[max(ra, rb)] = min(ra, rb)
+                    if both:
+                        return
 
 
 @njit
 def _join(tol2: float, w: ClusterWork, nv: int, nyz: int, nz: int) -> None:
-    """Meet each voxel with its 13 later neighbours, one offset at a time (faces first),
-    finding them by a sweep over the ascending keys; two whole voxels already of one
-    component are passed by one find each."""
+    """Meet each voxel with its 13 later neighbours: the next in its column, then the three
+    of each later column (``_COLUMNS``), found by a sweep over the ascending keys; two whole
+    voxels already of one component are passed by one find each."""
     Q, parent, vs, box, whole, vkey = w.grouped, w.parent, w.start, w.box, w.whole, w.vkey
-    for o in range(_HALF.shape[0]):
-        off = _HALF[o, 0] * nyz + _HALF[o, 1] * nz + _HALF[o, 2]
+    for v in range(nv):
+        parent[v] = v
+    for v in range(nv - 1):
+        if vkey[v + 1] == vkey[v] + 1:
+            if not (whole[v] and whole[v + 1] and _find(parent, v) == _find(parent, v + 1)):
+                _meet(Q, parent, vs, box, whole, tol2, nv, v, v + 1)
+    for c in range(_COLUMNS.shape[0]):
+        off = _COLUMNS[c, 0] * nyz + _COLUMNS[c, 1] * nz - 1
         j = 0
         for v in range(nv):
             t = vkey[v] + off
             while vkey[j] < t:
                 j += 1
-            if vkey[j] != t:
-                continue
-            if whole[v] and whole[j] and _find(parent, vs[v]) == _find(parent, vs[j]):
-                continue
-            _meet(Q, parent, vs, box, whole, tol2, v, j)
+            for u in range(j, j + 3):
+                if vkey[u] > t + 2:
+                    break
+                if whole[v] and whole[u] and _find(parent, v) == _find(parent, u):
+                    continue
+                _meet(Q, parent, vs, box, whole, tol2, nv, v, u)
 
 
 @njit
-def _label(P: np.ndarray, min_points: int, w: ClusterWork) -> int:
+def _label(P: np.ndarray, min_points: int, nv: int, w: ClusterWork) -> int:
     """Number the components of at least ``min_points`` points in the order of their first
     point, label every point and group the clustered ones; return the number of clusters."""
     n = P.shape[0]
-    parent, perm, size, first, head = w.parent, w.perm, w.key2, w.perm2, w.count
-    for k in range(n):  # roots precede their points: full compression in one pass
-        r = parent[parent[k]]
-        parent[k] = r
-        i = perm[k]
-        if r == k:
-            size[k], first[k] = 1, i
-        else:
-            size[r] += 1
-            first[r] = min(first[r], i)
-        head[i] = -1
-    for k in range(n):
-        if parent[k] == k:
-            if size[k] >= min_points:
-                head[first[k]] = k
-            else:
-                first[k] = NOISE
+    parent, vs, whole, perm, size, cluster = w.parent, w.start, w.whole, w.perm, w.size, w.count
+    for x in range(nv):  # roots precede their nodes: full compression in one pass
+        r = parent[parent[x]]
+        parent[x] = r
+        if r == x:
+            size[x], cluster[x] = 0, NOISE
+        if whole[x]:
+            size[r] += vs[x + 1] - vs[x]
+    for v in range(nv):
+        if not whole[v]:
+            for x in range(nv + vs[v], nv + vs[v + 1]):
+                r = parent[parent[x]]
+                parent[x] = r
+                if r == x:
+                    size[x], cluster[x] = 0, NOISE
+                size[r] += 1
+    for v in range(nv):
+        for k in range(vs[v], vs[v + 1]):
+            w.labels[perm[k]] = parent[v] if whole[v] else parent[nv + k]
     nc = 0
-    fill = w.start
+    fill = vs
     w.starts[0] = 0
     for i in range(n):
-        r = head[i]
-        if r >= 0:
-            first[r] = nc
+        r = w.labels[i]
+        if size[r] < min_points:
+            w.labels[i] = NOISE
+            continue
+        if cluster[r] == NOISE:
+            cluster[r] = nc
             w.starts[nc + 1] = w.starts[nc] + size[r]
             fill[nc] = w.starts[nc]
             nc += 1
-    for k in range(n):
-        w.labels[perm[k]] = first[parent[k]]
-    for i in range(n):
-        c = w.labels[i]
-        if c != NOISE:
-            k = fill[c]
-            w.order[k] = i
-            w.grouped[k, 0], w.grouped[k, 1], w.grouped[k, 2] = P[i, 0], P[i, 1], P[i, 2]
-            fill[c] = k + 1
+        c = cluster[r]
+        w.labels[i] = c
+        k = fill[c]
+        w.order[k] = i
+        w.grouped[k, 0], w.grouped[k, 1], w.grouped[k, 2] = P[i, 0], P[i, 1], P[i, 2]
+        fill[c] = k + 1
     return nc
 
 
@@ -306,4 +315,4 @@ def clusters_into(P: np.ndarray, tol_m: float, min_points: int, w: ClusterWork) 
     tol2 = tol_m * tol_m
     nv = _voxels(P, tol2, sk, si, w)
     _join(tol2, w, nv, nyz, nz)
-    return _label(P, min_points, w)
+    return _label(P, min_points, nv, w)
