@@ -17,8 +17,8 @@ SIDE_MARGIN = 1e-6  # the voxel side is tol_m * (1 + SIDE_MARGIN), or more (_CEL
 NOISE = -1  # the label of a point of a cluster smaller than min_points
 _CELLS = float(1 << 20)  # the most voxels across the cloud along an axis
 _LAST = 1 << 62  # a key after every voxel's
-# the (x, y) offsets of the four later columns of voxels, faces first
-_COLUMNS = np.array([(0, 1), (1, 0), (1, -1), (1, 1)], dtype=np.int64)
+# the (x, y) offsets of a voxel's own column (its next voxel) and the four later columns
+_COLUMNS = np.array([(0, 0), (0, 1), (1, 0), (1, -1), (1, 1)], dtype=np.int64)
 
 
 class ClusterWork(NamedTuple):
@@ -136,14 +136,19 @@ def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: Clust
         s, e = vs[v], vs[v + 1]
         lx, ly, lz = Q[s, 0], Q[s, 1], Q[s, 2]
         hx, hy, hz = lx, ly, lz
+        star = True
         for k in range(s + 1, e):
             x, y, z = Q[k, 0], Q[k, 1], Q[k, 2]
             lx, ly, lz = min(lx, x), min(ly, y), min(lz, z)
             hx, hy, hz = max(hx, x), max(hy, y), max(hz, z)
+            dx, dy, dz = x - Q[s, 0], y - Q[s, 1], z - Q[s, 2]
+            star &= dx * dx + dy * dy + dz * dz <= tol2
         box[v, 0], box[v, 1], box[v, 2], box[v, 3], box[v, 4], box[v, 5] = lx, ly, lz, hx, hy, hz
-        w.whole[v] = _star(Q, s, e, 0.5 * (lx + hx), 0.5 * (ly + hy), 0.5 * (lz + hz), tol2)
-        if not w.whole[v]:
-            w.whole[v] = _own_pairs(Q, w.parent, nv, s, e, tol2)
+        if not star:
+            star = _star(Q, s, e, 0.5 * (lx + hx), 0.5 * (ly + hy), 0.5 * (lz + hz), tol2)
+        if not star:
+            star = _own_pairs(Q, w.parent, nv, s, e, tol2)
+        w.whole[v] = star
     return nv
 
 
@@ -193,65 +198,73 @@ def _find(parent: np.ndarray, i: int) -> int:
 
 
 @njit
-def _meet(Q: np.ndarray, parent: np.ndarray, vs: np.ndarray, box: np.ndarray,
-          whole: np.ndarray, tol2: float, nv: int, v: int, u: int) -> None:  # fmt: skip
-    """Join the components of voxels v and u (not both whole and of one component) through
-    their connecting pairs. Boxes decide first: a pair's computed distance is at least that
-    of its voxels' boxes' gap and at most that of their span (rounding is monotone)."""
-    vlx, vly, vlz, vhx, vhy, vhz = box[v, 0], box[v, 1], box[v, 2], box[v, 3], box[v, 4], box[v, 5]
-    ulx, uly, ulz, uhx, uhy, uhz = box[u, 0], box[u, 1], box[u, 2], box[u, 3], box[u, 4], box[u, 5]
-    dx, dy, dz = max(ulx - vhx, vlx - uhx, 0.0), max(uly - vhy, vly - uhy, 0.0), max(ulz - vhz, vlz - uhz, 0.0)
-    if dx * dx + dy * dy + dz * dz > tol2:
-        return
-    s, e, t, f = vs[v], vs[v + 1], vs[u], vs[u + 1]
-    both = whole[v] and whole[u]
-    if both:
-        dx, dy, dz = max(uhx - vlx, vhx - ulx), max(uhy - vly, vhy - uly), max(uhz - vlz, vhz - ulz)
-        if dx * dx + dy * dy + dz * dz <= tol2:
-            ra, rb = _find(parent, v), _find(parent, u)
-            parent[max(ra, rb)] = min(ra, rb)
-            return
-    for a in range(s, e):
-        x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
-        dx, dy, dz = max(ulx - x, x - uhx, 0.0), max(uly - y, y - uhy, 0.0), max(ulz - z, z - uhz, 0.0)
-        if dx * dx + dy * dy + dz * dz > tol2:
-            continue
+def _meet_points(Q: np.ndarray, parent: np.ndarray, vs: np.ndarray, whole: np.ndarray,
+                 tol2: float, nv: int, v: int, u: int) -> None:  # fmt: skip
+    """Join the components of voxels v and u, one of them not whole, by all their pairs."""
+    for a in range(vs[v], vs[v + 1]):
         na = v if whole[v] else nv + a
-        for b in range(t, f):
+        for b in range(vs[u], vs[u + 1]):
             ra, rb = _find(parent, na), _find(parent, u if whole[u] else nv + b)
             if ra != rb:
-                dx, dy, dz = x - Q[b, 0], y - Q[b, 1], z - Q[b, 2]
+                dx, dy, dz = Q[a, 0] - Q[b, 0], Q[a, 1] - Q[b, 1], Q[a, 2] - Q[b, 2]
                 if dx * dx + dy * dy + dz * dz <= tol2:
                     parent[max(ra, rb)] = min(ra, rb)
-                    if both:
-                        return
 
 
 @njit
 def _join(tol2: float, w: ClusterWork, nv: int, nyz: int, nz: int) -> None:
     """Meet each voxel with its 13 later neighbours: the next in its column, then the three
-    of each later column (``_COLUMNS``), found by a sweep over the ascending keys; two whole
-    voxels already of one component are passed by one find each."""
+    of each later column (``_COLUMNS``), found by sweeps over the ascending keys. Two whole
+    voxels already of one component are passed by one find each; else boxes decide first:
+    a pair's computed distance is at least that of the gap between its voxels' boxes and at
+    most that of their span (rounding is monotone), and two whole voxels stop at their first
+    connecting pair."""
     Q, parent, vs, box, whole, vkey = w.grouped, w.parent, w.start, w.box, w.whole, w.vkey
     for v in range(nv):
         parent[v] = v
-    for v in range(nv - 1):
-        if vkey[v + 1] == vkey[v] + 1:
-            if not (whole[v] and whole[v + 1] and _find(parent, v) == _find(parent, v + 1)):
-                _meet(Q, parent, vs, box, whole, tol2, nv, v, v + 1)
     for c in range(_COLUMNS.shape[0]):
-        off = _COLUMNS[c, 0] * nyz + _COLUMNS[c, 1] * nz - 1
+        off, width = _COLUMNS[c, 0] * nyz + _COLUMNS[c, 1] * nz - 1, 3
+        if c == 0:
+            off, width = 1, 1
         j = 0
         for v in range(nv):
             t = vkey[v] + off
             while vkey[j] < t:
                 j += 1
-            for u in range(j, j + 3):
-                if vkey[u] > t + 2:
+            for u in range(j, j + width):
+                if vkey[u] >= t + width:
                     break
-                if whole[v] and whole[u] and _find(parent, v) == _find(parent, u):
+                if not (whole[v] and whole[u]):
+                    _meet_points(Q, parent, vs, whole, tol2, nv, v, u)
                     continue
-                _meet(Q, parent, vs, box, whole, tol2, nv, v, u)
+                ra, rb = _find(parent, v), _find(parent, u)
+                if ra == rb:
+                    continue
+                ulx, uly, ulz = box[u, 0], box[u, 1], box[u, 2]
+                uhx, uhy, uhz = box[u, 3], box[u, 4], box[u, 5]
+                dx = max(ulx - box[v, 3], box[v, 0] - uhx, 0.0)
+                dy = max(uly - box[v, 4], box[v, 1] - uhy, 0.0)
+                dz = max(ulz - box[v, 5], box[v, 2] - uhz, 0.0)
+                if dx * dx + dy * dy + dz * dz > tol2:
+                    continue
+                dx = max(uhx - box[v, 0], box[v, 3] - ulx)
+                dy = max(uhy - box[v, 1], box[v, 4] - uly)
+                dz = max(uhz - box[v, 2], box[v, 5] - ulz)
+                joined = dx * dx + dy * dy + dz * dz <= tol2
+                for a in range(vs[v], vs[v + 1]):
+                    if joined:
+                        break
+                    x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
+                    dx, dy, dz = max(ulx - x, x - uhx, 0.0), max(uly - y, y - uhy, 0.0), max(ulz - z, z - uhz, 0.0)
+                    if dx * dx + dy * dy + dz * dz > tol2:
+                        continue
+                    for b in range(vs[u], vs[u + 1]):
+                        dx, dy, dz = x - Q[b, 0], y - Q[b, 1], z - Q[b, 2]
+                        if dx * dx + dy * dy + dz * dz <= tol2:
+                            joined = True
+                            break
+                if joined:
+                    parent[max(ra, rb)] = min(ra, rb)
 
 
 @njit
