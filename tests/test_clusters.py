@@ -71,6 +71,34 @@ def test_lattices_at_ties_and_far_from_the_origin(offset: float) -> None:
     check(P, np.nextafter(tol, 0.0), 1)
 
 
+@pytest.mark.parametrize("tol", [0.25, 1e-9])
+def test_clouds_over_2_20_voxels_across(tol: float) -> None:
+    """Voxels grow past tol where the cloud spans more than 2^20 of them (keys stay exact):
+    lattices exactly tol apart (and one ulp closer than tol) 1e6 m and -3e5 m apart."""
+    g = np.arange(4) * tol
+    lattice = np.stack(np.meshgrid(g, g, g[:2]), -1).reshape(-1, 3)
+    P = np.concatenate([lattice, lattice + 1e6, lattice + [-3e5, 2e5, 0.0], lattice[:3]])
+    check(P, tol, 1)
+    check(P, np.nextafter(tol, 0.0), 2)
+
+
+def test_voxels_not_one_component_and_far_faces() -> None:
+    """A cube of side tol in one voxel (its edges connect; no point connects with all the
+    others), one a little larger (eight points alone), two points of one voxel apart but for
+    a third in the next, beside points that join them; and columns whose key offsets wrap
+    past the box's far face in z."""
+    tol = 1.0
+    cube = np.stack(np.meshgrid([0.0, tol], [0.0, tol], [0.0, tol]), -1).reshape(-1, 3)
+    wide = cube * (1.0 + 1e-5) + [5.0, 0.0, 0.0]
+    apart = np.array([[20.1, 0.1, 0.1], [20.9, 0.9, 0.1], [20.5, 1.6, 0.1]])
+    bridge = np.array([[0.5, 0.5, 1.9], [5.5, 0.5, 1.9], [5.0, 0.0, 1.8], [20.1, 0.1, 1.0]])
+    column = np.array([[9.0, 0.0, 0.0], [9.0, 1.05, 7.9], [9.0, 2.1, 0.0], [10.05, 0.0, 7.9]])
+    P = np.concatenate([cube, wide, apart, bridge, column])
+    for min_points in (1, 2, 8):
+        check(P, tol, min_points)
+        check(P[::-1].copy(), tol, min_points)
+
+
 def test_edge_cases() -> None:
     w = cluster_work(4)
     assert clusters_into(np.empty((0, 3)), 0.25, 1, w) == 0 and w.starts[0] == 0

@@ -1,6 +1,32 @@
 """Euclidean clustering of a LiDAR frame's cloud: the objects of issue 16, compiled.
 
-DRAFT
+Two points are connected when their distance is at most the tolerance ``tol_m``
+(``dx*dx + dy*dy + dz*dz <= tol_m * tol_m`` in floating point: points exactly ``tol_m`` apart
+connect); a cluster is a connected component of that graph, kept when it has at least
+``min_points`` points, else its points are noise (label -1).
+
+The search is near linear, without a hash. Every point gets the key of its voxel, a cube of
+side ``tol_m`` (a little more, :data:`SIDE_MARGIN`, so that rounding never puts two connected
+points two voxels apart; more still where the cloud is over 2^20 voxels across, so that keys
+stay exact), numbering the voxels of the cloud's box x-major: a voxel's 13 later neighbours
+lie at fixed key offsets. A radix sort (:mod:`hexavoid.perception.radix`, one pass for a box
+of up to about 2n voxels) copies the points into ``grouped`` voxel after voxel, by ascending
+key. A voxel is *whole* when its points are one component: when its first point, or else the
+one nearest its box's centre, connects with every other (nearly every voxel of a LiDAR's
+surface), else by all its pairs. A union-find forest (a root: the least node) holds a node per
+whole voxel and one per point of the others. Each voxel meets the next of its column and the
+three of each of its four later columns, found by sweeping a pointer over the ascending keys
+(an offset can also name a voxel across the box's far face: one more candidate, decided by
+distances like any other). Two whole voxels of one component pass with one find each; else
+the voxels' boxes decide first (rounding is monotone: a pair's computed distance is at least
+that of the gap between the boxes and at most that of their span), and two whole voxels stop
+at their first connecting pair. Its cost is O(n) for a bounded number of points a voxel.
+
+Everything of the cloud's size lives in a :class:`ClusterWork` made once
+(:func:`cluster_work`); :func:`clusters_into` fills it in place and returns the number of
+clusters. Clusters are numbered in the order of their first point; ``order`` lists each
+cluster's points (ascending index) cluster after cluster, ``grouped`` holds those points, and
+cluster ``c`` is ``grouped[starts[c]:starts[c + 1]]``.
 """
 
 from __future__ import annotations
@@ -9,31 +35,32 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hexavoid.jit import njit, njit_inline
+from hexavoid.jit import njit
+from hexavoid.perception.radix import radix_sort
 
 __all__ = ["ClusterWork", "cluster_work", "clusters_into", "SIDE_MARGIN", "NOISE"]
 
-SIDE_MARGIN = 1e-6  # the voxel side is tol_m * (1 + SIDE_MARGIN), or more (_CELLS)
+SIDE_MARGIN = 1e-6  # the voxel side is at least tol_m * (1 + SIDE_MARGIN)
 NOISE = -1  # the label of a point of a cluster smaller than min_points
-_CELLS = float(1 << 20)  # the most voxels across the cloud along an axis
+_CELLS = float(1 << 20)  # the most voxels across the cloud along an axis (and one more)
 _LAST = 1 << 62  # a key after every voxel's
-# the (x, y) offsets of a voxel's own column (its next voxel) and the four later columns
+# the (x, y) offsets of a voxel's own column (its next voxel) and of the four later columns
 _COLUMNS = np.array([(0, 0), (0, 1), (1, 0), (1, -1), (1, 1)], dtype=np.int64)
 
 
 class ClusterWork(NamedTuple):
     """The scratch and output arrays of :func:`clusters_into` for clouds of up to n points."""
 
-    key: np.ndarray  # (n,) int64: a point's voxel key; radix sort's keys
+    key: np.ndarray  # (n,) int64: a point's voxel key (radix sort's keys)
     key2: np.ndarray  # (n,) int64: radix sort's other keys
-    perm: np.ndarray  # (n,) int64: radix sort's points; then a place's point
-    perm2: np.ndarray  # (n,) int64: radix sort's other points
-    count: np.ndarray  # (4n,) int64: radix sort's counts; then a root's cluster
+    at: np.ndarray  # (n,) int64: radix sort's points; then a place's point
+    at2: np.ndarray  # (n,) int64: radix sort's other points
+    counts: np.ndarray  # (4n,) int64: radix sort's counts; then a root's cluster
     vkey: np.ndarray  # (n + 3,) int64: each voxel's key, ascending, then _LAST three times
-    start: np.ndarray  # (n + 1,) int64: a voxel's places; then cluster fill
+    start: np.ndarray  # (n + 1,) int64: a voxel's places; then a cluster's next place
     box: np.ndarray  # (n, 6) float: a voxel's points' least and greatest x, y, z
-    whole: np.ndarray  # (n,) bool: a voxel's points are one component after its own pairs
-    parent: np.ndarray  # (2n,) int64: the union-find forest over nodes (a root: the least)
+    whole: np.ndarray  # (n,) bool: a voxel's points are one component (its node: the voxel)
+    parent: np.ndarray  # (2n,) int64: the forest over voxels v and points of places k (nv + k)
     size: np.ndarray  # (2n,) int64: a root's number of points
     labels: np.ndarray  # output (n,) int64: a point's cluster, or NOISE
     order: np.ndarray  # output (n,) int64: clustered points, cluster after cluster
@@ -53,17 +80,9 @@ def cluster_work(n_max: int) -> ClusterWork:
 
 
 @njit
-def _bits(x: int) -> int:
-    b = 0
-    while x > 0:
-        x >>= 1
-        b += 1
-    return b
-
-
-@njit
 def _keys(P: np.ndarray, tol_m: float, key: np.ndarray) -> tuple[int, int, int]:
-    """Each point's voxel key; returns the number of keys and the strides of y and x."""
+    """Each point's voxel key (module doc); returns the number of keys and the key strides
+    of x and y."""
     n = P.shape[0]
     lx, ly, lz = P[0, 0], P[0, 1], P[0, 2]
     hx, hy, hz = lx, ly, lz
@@ -84,40 +103,6 @@ def _keys(P: np.ndarray, tol_m: float, key: np.ndarray) -> tuple[int, int, int]:
 
 
 @njit
-def _sort(n: int, n_keys: int, w: ClusterWork) -> tuple[np.ndarray, np.ndarray]:
-    """LSD radix sort of the points by key; returns the sorted keys and points."""
-    bits = _bits(n_keys - 1)
-    passes = max(1, -(-bits // (_bits(n) + 1)))
-    b = -(-bits // passes)
-    size = 1 << b
-    mask = size - 1
-    sk, si, dk, di = w.key, w.perm2, w.key2, w.perm
-    for i in range(n):
-        si[i] = i
-    c = w.count
-    shift = 0
-    for _ in range(passes):
-        for d in range(size):
-            c[d] = 0
-        for i in range(n):
-            c[(sk[i] >> shift) & mask] += 1
-        total = 0
-        for d in range(size):
-            t = c[d]
-            c[d] = total
-            total += t
-        for i in range(n):
-            k = sk[i]
-            d = (k >> shift) & mask
-            j = c[d]
-            c[d] = j + 1
-            dk[j], di[j] = k, si[i]
-        sk, dk, si, di = dk, sk, di, si
-        shift += b
-    return sk, si
-
-
-@njit
 def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: ClusterWork) -> int:
     """Copy the points into ``w.grouped`` in voxel order, find each voxel's places, box and
     in-voxel components; return the number of voxels."""
@@ -127,7 +112,7 @@ def _voxels(P: np.ndarray, tol2: float, sk: np.ndarray, si: np.ndarray, w: Clust
     for k in range(n):
         i = si[k]
         Q[k, 0], Q[k, 1], Q[k, 2] = P[i, 0], P[i, 1], P[i, 2]
-        w.perm[k] = i
+        w.at[k] = i
         if k == 0 or sk[k] != sk[k - 1]:
             w.vkey[nv], vs[nv] = sk[k], k
             nv += 1
@@ -189,7 +174,7 @@ def _own_pairs(Q: np.ndarray, parent: np.ndarray, nv: int, s: int, e: int, tol2:
     return joins == e - s - 1
 
 
-@njit_inline
+@njit
 def _find(parent: np.ndarray, i: int) -> int:
     while parent[i] != i:  # path halving
         parent[i] = parent[parent[i]]
@@ -255,7 +240,8 @@ def _join(tol2: float, w: ClusterWork, nv: int, nyz: int, nz: int) -> None:
                     if joined:
                         break
                     x, y, z = Q[a, 0], Q[a, 1], Q[a, 2]
-                    dx, dy, dz = max(ulx - x, x - uhx, 0.0), max(uly - y, y - uhy, 0.0), max(ulz - z, z - uhz, 0.0)
+                    dx, dy = max(ulx - x, x - uhx, 0.0), max(uly - y, y - uhy, 0.0)
+                    dz = max(ulz - z, z - uhz, 0.0)
                     if dx * dx + dy * dy + dz * dz > tol2:
                         continue
                     for b in range(vs[u], vs[u + 1]):
@@ -272,7 +258,7 @@ def _label(P: np.ndarray, min_points: int, nv: int, w: ClusterWork) -> int:
     """Number the components of at least ``min_points`` points in the order of their first
     point, label every point and group the clustered ones; return the number of clusters."""
     n = P.shape[0]
-    parent, vs, whole, perm, size, cluster = w.parent, w.start, w.whole, w.perm, w.size, w.count
+    parent, vs, whole, at, size, cluster = w.parent, w.start, w.whole, w.at, w.size, w.counts
     for x in range(nv):  # roots precede their nodes: full compression in one pass
         r = parent[parent[x]]
         parent[x] = r
@@ -290,7 +276,7 @@ def _label(P: np.ndarray, min_points: int, nv: int, w: ClusterWork) -> int:
                 size[r] += 1
     for v in range(nv):
         for k in range(vs[v], vs[v + 1]):
-            w.labels[perm[k]] = parent[v] if whole[v] else parent[nv + k]
+            w.labels[at[k]] = parent[v] if whole[v] else parent[nv + k]
     nc = 0
     fill = vs
     w.starts[0] = 0
@@ -324,7 +310,7 @@ def clusters_into(P: np.ndarray, tol_m: float, min_points: int, w: ClusterWork) 
     if n == 0:
         return 0
     n_keys, nyz, nz = _keys(P, tol_m, w.key)
-    sk, si = _sort(n, n_keys, w)
+    sk, si = radix_sort(w.key, n, n_keys, w.key2, w.at, w.at2, w.counts)
     tol2 = tol_m * tol_m
     nv = _voxels(P, tol2, sk, si, w)
     _join(tol2, w, nv, nyz, nz)
