@@ -137,8 +137,8 @@ def test_every_field_is_what_the_trace_shows(case: str, tmp_path: Path) -> None:
     frames_seen = int(np.count_nonzero(tr["n_visible"][::spf] > 0))
     assert tracking["ground_truth"] == frames_seen
     assert tracking["matches"] + tracking["misses"] == frames_seen
-    assert pq.read_table(tmp_path / "tracks.parquet").num_rows == int(
-        np.count_nonzero(~np.isnan(tr.track_log[: -(-n // spf), :, 0])))  # fmt: skip
+    assert tr.track_log is not None
+    assert pq.read_table(tmp_path / "tracks.parquet").num_rows == tr.track_log.shape[0]
 
 
 def test_the_cases_cover_each_kind_of_answer() -> None:

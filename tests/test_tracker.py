@@ -3,11 +3,14 @@ and its assignment solver (estimation/assignment.py) against scipy."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
 from hexavoid.estimation.assignment import assign_min_cost, assignment_work
+from hexavoid.estimation.scoring import TrackingScore, score_tracks
 from hexavoid.estimation.tracker import (
     CONFIRMED,
     DELETED,
@@ -47,22 +50,30 @@ def test_assignment_equals_scipy(shape: tuple[int, int]) -> None:
         assert total == pytest.approx(sum(C[i, out[i]] for i in range(shape[0]) if out[i] >= 0))
 
 
+class Flown(NamedTuple):
+    ids: np.ndarray  # (frames, obstacles): the confirmed track its cluster fed (-1: none)
+    seen: np.ndarray  # (frames, obstacles): any of its points returned
+    merged: np.ndarray  # (frames, obstacles): its cluster judged merged
+    score: TrackingScore  # the confirmed tracks against the truth (CLEAR-MOT)
+
+
 def fly(
     centres: np.ndarray, yaw_rad: np.ndarray, lidar: LidarParams | None = None,
     tp: TrackerParams | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+) -> Flown:  # fmt: skip
     """A UAV hovering at the origin (yaw per frame) sees obstacles at ``centres`` (obstacles,
-    frames, 3); per frame and obstacle: the id of the confirmed track its cluster fed (-1:
-    none or not seen), whether it was seen, and whether its cluster was judged merged."""
+    frames, 3); every track's filter starts at its first centre, so that its estimate is
+    where its obstacle is from the start and the score below means what it says."""
     n_obs, n_frames, _ = centres.shape
     lid, x = pack_lidar(lidar or LidarParams()), np.zeros(12)
     cw = cluster_work(n_obs * len(SURFACE))
     fp = farthest_pair_work(n_obs * len(SURFACE))
-    filt = tracker_filter(EstimatorParams(), PERIOD_S, False)  # Table 1's: x0 = 0, delay 5
+    filt = tracker_filter(EstimatorParams(init="first_measurement"), PERIOD_S, False)
     tracks, params = new_tracks(8, 16, filt), pack_tracker(tp or TrackerParams())
     meas = np.empty((16, 4))
     ids = np.full((n_frames, n_obs), -1)
     seen, merged = np.zeros((n_frames, n_obs), bool), np.zeros((n_frames, n_obs), bool)
+    rows: list[tuple[int, int, np.ndarray, bool]] = []  # frame, id, centre, confirmed
     for f in range(n_frames):
         x[8] = yaw_rad[f]
         clouds = [visible_points_of(SURFACE, centres[i, f], x, lid) for i in range(n_obs)]
@@ -79,7 +90,15 @@ def fly(
             k = tracks.assoc[c]
             if k >= 0 and tracks.info[k, T_STATUS] == CONFIRMED:
                 ids[f, i] = tracks.info[k, T_ID]
-    return ids, seen, merged
+        live = [k for k in range(len(tracks.info)) if tracks.info[k, T_STATUS] != DELETED]
+        rows += [(f, int(tracks.info[k, T_ID]), tracks.x[k, 0:9:3].copy(),
+                  bool(tracks.info[k, T_STATUS] == CONFIRMED)) for k in live]  # fmt: skip
+    score = score_tracks(centres.transpose(1, 0, 2), seen, np.full(n_obs, RADIUS_M),
+                         np.array([r[0] for r in rows], np.int64),
+                         np.array([r[1] for r in rows], np.int64),
+                         np.array([r[2] for r in rows]).reshape(-1, 3),
+                         np.array([r[3] for r in rows], bool))  # fmt: skip
+    return Flown(ids, seen, merged, score)
 
 
 def straight(start: tuple, velocity: tuple, n_frames: int) -> np.ndarray:
@@ -96,7 +115,7 @@ def test_two_obstacles_crossing_0_5_m_apart() -> None:
     a = straight((5.25, -6.0, 0.0), (0.0, 3.0, 0.0), n)
     b = straight((6.75 + 5.0, 6.0, 0.0), (-2.5, -3.0, 0.0), n)
     b[20:] = straight((6.75, 0.0, 0.0), (0.0, -3.0, 0.0), n - 20)[: n - 20]
-    ids, seen, merged = fly(np.stack([a, b]), np.zeros(n))
+    ids, seen, merged, score = fly(np.stack([a, b]), np.zeros(n))
     assert not merged.any()
     for i in range(2):
         first = int(np.argmax(seen[:, i]))
@@ -104,6 +123,11 @@ def test_two_obstacles_crossing_0_5_m_apart() -> None:
         assert (ids[first + 2 :, i][seen[first + 2 :, i]] == ids[first + 2, i]).all()
     assert np.argmax(seen[:, 1]) == 6
     assert ids[first + 2, 0] != ids[first + 2, 1]
+    # scored against the truth: two tracks, each its obstacle's throughout; each present
+    # obstacle unmatched only in its first frame (its track tentative then)
+    assert (score.confirmed_tracks, score.false_tracks, score.id_switches) == (2, 0, 0)
+    assert score.fragmentations == 0 and score.false_positives == 0
+    assert score.misses == 2 and score.mota == pytest.approx(1 - 2 / seen.sum())
 
 
 def test_merging_and_splitting_clusters() -> None:
@@ -112,12 +136,15 @@ def test_merging_and_splitting_clusters() -> None:
     n = 41
     a = straight((5.45, -3.0, 0.0), (0.0, 1.5, 0.0), n)
     b = straight((6.55, 3.0, 0.0), (0.0, -1.5, 0.0), n)
-    ids, seen, merged = fly(np.stack([a, b]), np.zeros(n))
+    ids, seen, merged, score = fly(np.stack([a, b]), np.zeros(n))
     assert merged[:, 0].sum() >= 2 and (merged[:, 0] == merged[:, 1]).all()
     assert (ids[merged] == -1).all()
     before, after = ids[10], ids[~merged.any(axis=1)][-1]
     assert before[0] != before[1] and (before == after).all()
     assert set(np.unique(ids)) == {-1, *before.tolist()}  # no track born of the merge
+    # the coasting tracks stay on their obstacles: no switch, no gap, nothing false
+    assert (score.confirmed_tracks, score.false_tracks, score.id_switches) == (2, 0, 0)
+    assert score.fragmentations == 0 and score.false_positives == 0
 
 
 @pytest.mark.parametrize(("away", "same_id"), [(4, True), (5, True), (6, False), (10, False)])
@@ -131,7 +158,8 @@ def test_leaving_and_reentering_the_field_of_view(away: int, same_id: bool) -> N
     a = straight((6.0, -3.0, 0.0), (0.0, 2.0, 0.0), n)
     yaw = np.zeros(n)
     yaw[15 : 15 + away] = np.pi / 2
-    ids, seen, _ = fly(a[None], yaw, LidarParams(hfov_deg=60.0), TrackerParams(keep_last=False))
+    ids, seen, _, score = fly(a[None], yaw, LidarParams(hfov_deg=60.0),
+                              TrackerParams(keep_last=False))  # fmt: skip
     assert not seen[15 : 15 + away, 0].any() and seen[15 + away :, 0].all()
     before, back = ids[14, 0], ids[15 + away + 2 :, 0]
     assert before >= 0 and (back == back[0]).all() and back[0] >= 0
@@ -140,6 +168,11 @@ def test_leaving_and_reentering_the_field_of_view(away: int, same_id: bool) -> N
         assert ids[15 + away, 0] == before  # at once
     else:
         assert back[0] == before + 1
+    # scored: unseen frames are no one's; a new id after deletion is a switch, and the
+    # re-entry frame before the new track is confirmed a gap
+    assert score.confirmed_tracks == (1 if same_id else 2) and score.false_tracks == 0
+    assert score.id_switches == (0 if same_id else 1)
+    assert score.fragmentations == (0 if same_id else 1)
 
 
 def test_deleted_slots_are_reused_and_ids_increase() -> None:

@@ -11,7 +11,7 @@ import pytest
 
 from hexavoid.estimation.tracker import CONFIRMED
 from hexavoid.guidance.registry import names
-from hexavoid.sim.frame import TL_CLUSTER, TL_EST, TL_ID, TL_STATUS
+from hexavoid.sim.frame import TL_CLUSTER, TL_EST, TL_FRAME, TL_ID, TL_STATUS
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.loop import fly_frames, simulate
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, load_scenario
@@ -57,18 +57,14 @@ def test_two_obstacles_crossing_0_5_m_apart_get_two_confirmed_tracks() -> None:
     truth = np.stack([np.array(o.position_ned_m) + np.array(o.velocity_ned_mps) * t_f[:, None]
                       for o in (a, b)])  # fmt: skip
     ids = np.full((n_frames, 2), -1)
-    for f in range(n_frames):
-        for k in range(log.shape[1]):
-            row = log[f, k]
-            if np.isnan(row[TL_ID]) or row[TL_STATUS] != CONFIRMED:
-                continue
-            centre = row[TL_EST : TL_EST + 9 : 3]
-            i = int(np.argmin(np.linalg.norm(truth[:, f] - centre, axis=1)))
-            assert np.linalg.norm(truth[i, f] - centre) < 0.6  # the obstacle it tracks
-            assert ids[f, i] == -1  # one confirmed track an obstacle
-            ids[f, i] = int(row[TL_ID])
-    fed = ~np.isnan(log[:, :, TL_CLUSTER]) & (log[:, :, TL_CLUSTER] >= 0)
-    first = int(np.argmax(fed.any(axis=1)))
+    for row in log[log[:, TL_STATUS] == CONFIRMED]:
+        f = int(row[TL_FRAME])
+        centre = row[TL_EST : TL_EST + 9 : 3]
+        i = int(np.argmin(np.linalg.norm(truth[:, f] - centre, axis=1)))
+        assert np.linalg.norm(truth[i, f] - centre) < 0.6  # the obstacle it tracks
+        assert ids[f, i] == -1  # one confirmed track an obstacle
+        ids[f, i] = int(row[TL_ID])
+    first = int(log[log[:, TL_CLUSTER] >= 0, TL_FRAME].min())  # first fed
     assert (ids[first + 2] >= 0).all()  # both confirmed within 3 frames of first sight
     assert ids[first + 2, 0] != ids[first + 2, 1]
     for i in range(2):
@@ -93,7 +89,7 @@ def test_robust_keeps_clear_of_two_obstacles_from_both_sides() -> None:
     gaps = _separations(sc, r.trace.states)
     assert (gaps > 0.0).all(), gaps
     log = r.trace.track_log
-    assert log is not None and len(set(log[:, :, TL_ID][~np.isnan(log[:, :, TL_ID])])) >= 2
+    assert log is not None and len(set(log[:, TL_ID])) >= 2
 
 
 @pytest.mark.parametrize("name", ["sim1", "sim2"])

@@ -228,6 +228,15 @@ def _judge(t: Tracks, k: int, m: int, n: int, coast: int, lone: bool) -> None:
 
 
 @njit
+def _n_live(t: Tracks) -> int:
+    n = 0
+    for k in range(t.info.shape[0]):
+        if t.info[k, T_STATUS] != DELETED:
+            n += 1
+    return n
+
+
+@njit
 def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
                  params: np.ndarray) -> None:  # fmt: skip
     """Advance the tracker ``t`` (:func:`new_tracks`) one frame with the clusters' spheres
@@ -238,13 +247,12 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
     gate_m, ratio = params[TP_GATE], params[TP_MERGE]
     m, n, coast = int(params[TP_M]), int(params[TP_N]), int(params[TP_COAST])
     keep_last = params[TP_KEEP_LAST] > 0.0
+    if n_meas == 0 and _n_live(t) == 0:
+        return  # nothing seen, nothing tracked: nothing changes
     _predict(t, F, Q, delay)
     _mark_merged(t, meas, n_meas, gate_m, ratio)
     _assign(t, meas, n_meas, gate_m, keep_last)
-    n_live = 0
-    for k in range(t.info.shape[0]):
-        if t.info[k, T_STATUS] != DELETED:
-            n_live += 1
+    n_live = _n_live(t)
     lone = keep_last and n_live == 1
     born = t.work[3]  # the clusters that start a track, judged before any update
     n_born = 0

@@ -48,12 +48,12 @@ if TYPE_CHECKING:  # the loop's inputs are built by sim.inputs, which imports th
 
 __all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
            "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
-           "advance", "S_POINTS", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_RADIUS", "TL_USED",
-           "TL_EST", "TL_VAR", "TRACK_LOG_COLUMNS"]  # fmt: skip
+           "advance", "S_POINTS", "TL_FRAME", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_RADIUS",
+           "TL_USED", "TL_EST", "TL_VAR", "TRACK_LOG_COLUMNS"]  # fmt: skip
 
 S_POINTS = 4  # the column of a measured sphere's point count (after cx, cy, cz, r)
-# a frame's row of each track slot in the track log (NaN: a free slot)
-TL_ID, TL_STATUS, TL_CLUSTER, TL_RADIUS, TL_USED, TL_EST = 0, 1, 2, 3, 4, 5
+# a row of the track log: a live track in a frame
+TL_FRAME, TL_ID, TL_STATUS, TL_CLUSTER, TL_RADIUS, TL_USED, TL_EST = 0, 1, 2, 3, 4, 5, 6
 TL_VAR = TL_EST + 9  # the estimate's covariance diagonal, in eq 19's order as the estimate
 TRACK_LOG_COLUMNS = TL_VAR + 9
 
@@ -184,13 +184,15 @@ def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
     frame with row ``f`` of ``perception``'s spheres, mark the tracks guidance may use
     (:func:`usable`) and write the frame's rows of the track log."""
     spheres, n = perception.spheres[f], perception.n_spheres[f]
-    t, filt, params, use, log = tracker
+    t, filt, params, use, log = tracker.tracks, tracker.filt, tracker.params, tracker.use, \
+        tracker.log  # fmt: skip
     tracker_step(spheres, n, t, filt, params)
     usable(tracker)
     for k in range(t.info.shape[0]):
         if t.info[k, T_STATUS] != DELETED:
-            row = log[f, k]
-            row[TL_ID], row[TL_STATUS] = t.info[k, T_ID], t.info[k, T_STATUS]
+            row = log[tracker.n_log[0]]
+            tracker.n_log[0] += 1
+            row[TL_FRAME], row[TL_ID], row[TL_STATUS] = f, t.info[k, T_ID], t.info[k, T_STATUS]
             row[TL_CLUSTER], row[TL_USED] = -1.0, 1.0 if use[k] else 0.0
             for j in range(n):
                 if t.assoc[j] == k:

@@ -136,7 +136,8 @@ class TrackerInputs(NamedTuple):
     filt: TrackFilter  # every track's filter and life cycle, from the algorithm's estimator
     params: np.ndarray  # pack_tracker
     use: np.ndarray  # (K,) bool: the tracks guidance may use (sim.frame.usable)
-    log: np.ndarray  # output (frames, K, TRACK_LOG_COLUMNS): each live slot's row a frame
+    log: np.ndarray  # output (frames * K, TRACK_LOG_COLUMNS): a row a live track a frame
+    n_log: np.ndarray  # output (1,) int64: the rows of ``log`` written
 
 
 def tracker_state(ep: EstimatorParams, tp: TrackerParams, max_clusters: int, period_s: float,
@@ -148,7 +149,8 @@ def tracker_state(ep: EstimatorParams, tp: TrackerParams, max_clusters: int, per
     filt = tracker_filter(ep, period_s, exact_transition)
     return TrackerInputs(new_tracks(tp.capacity, max_clusters, filt), filt, pack_tracker(tp),
                          np.zeros(tp.capacity, np.bool_),
-                         np.full((n_frames, tp.capacity, TRACK_LOG_COLUMNS), np.nan))  # fmt: skip
+                         np.empty((n_frames * tp.capacity, TRACK_LOG_COLUMNS)),
+                         np.zeros(1, np.int64))  # fmt: skip
 
 
 def guidance_state(

@@ -176,7 +176,7 @@ def result_of(
     # the obstacle's columns are those of the first obstacle, the separation the least of all
     trace = Trace(world.obstacles, inputs.states[:k_end], inputs.wrenches[:k_end],
                   inputs.velocities_ned[:k_end], inputs.frames, inputs.spf, inputs.dt,
-                  inputs.visible, inputs.tracker.log)  # fmt: skip
+                  inputs.visible, inputs.tracker.log[: inputs.tracker.n_log[0]])  # fmt: skip
     return SimResult(
         scenario_name=sc.name, algorithm=algorithm or gp.algorithm, profile=gp.profile,
         exit_status=exit_status, trace=trace, safety_margin_m=gp.safety_margin_m,

@@ -102,10 +102,10 @@ class Trace(Mapping[str, np.ndarray]):
 
     @property
     def track_log(self) -> np.ndarray | None:
-        """Each frame's row of each track slot (frames, K, ``sim.frame.TRACK_LOG_COLUMNS``:
-        id, status, the cluster that fed it or -1, running max radius, used by guidance, the
-        estimate and its covariance diagonal; NaN for a free slot), read only; None when the
-        run kept none."""
+        """A row for each live track in each frame flown, frame after frame (rows,
+        ``sim.frame.TRACK_LOG_COLUMNS``: the frame, the track's id, status, the cluster that
+        fed it or -1, running max radius, used by guidance, its estimate and its covariance
+        diagonal), read only; None when the run kept none."""
         if self._track_log is None:
             return None
         view = self._track_log.view()

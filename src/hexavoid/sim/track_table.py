@@ -17,7 +17,16 @@ import numpy as np
 
 from hexavoid.estimation.scoring import TrackingScore, score_tracks
 from hexavoid.estimation.tracker import CONFIRMED
-from hexavoid.sim.frame import TL_CLUSTER, TL_EST, TL_ID, TL_RADIUS, TL_STATUS, TL_USED, TL_VAR
+from hexavoid.sim.frame import (
+    TL_CLUSTER,
+    TL_EST,
+    TL_FRAME,
+    TL_ID,
+    TL_RADIUS,
+    TL_STATUS,
+    TL_USED,
+    TL_VAR,
+)
 
 if TYPE_CHECKING:
     from hexavoid.sim.trace import Trace
@@ -39,20 +48,18 @@ TRACK_COLUMNS: tuple[str, ...] = (
 )  # fmt: skip
 
 
-def _flown(trace: Trace) -> np.ndarray:
-    """The track log's frames flown (the one a stop rule ended in too)."""
+def _log(trace: Trace) -> np.ndarray:
     log = trace.track_log
     if log is None:
         raise ValueError("this trace keeps no track log")
-    return log[: -(-trace["t_s"].size // trace.steps_per_frame)]
+    return log
 
 
 def track_columns(trace: Trace, frame_period_s: float) -> dict[str, np.ndarray]:
     """The columns :data:`TRACK_COLUMNS` of the run's tracks, one row per live track a frame,
     frame after frame, slot after slot."""
-    log = _flown(trace)
-    frame, slot = np.nonzero(~np.isnan(log[:, :, TL_ID]))
-    rows = log[frame, slot]
+    rows = _log(trace)
+    frame = rows[:, TL_FRAME].astype(np.int64)
     cols: dict[str, np.ndarray] = {"t_s": frame * frame_period_s, "frame": frame}
     for name, at in (("track_id", TL_ID), ("status", TL_STATUS), ("cluster", TL_CLUSTER)):
         cols[name] = rows[:, at].astype(np.int64)
@@ -67,16 +74,15 @@ def track_columns(trace: Trace, frame_period_s: float) -> dict[str, np.ndarray]:
 
 def tracking_score(trace: Trace, frame_period_s: float, match_m: float = MATCH_M) -> TrackingScore:
     """The run's confirmed tracks scored against its obstacles (module doc)."""
-    log = _flown(trace)
-    n_frames = log.shape[0]
+    rows = _log(trace)
+    n_frames = -(-trace["t_s"].size // trace.steps_per_frame)  # the one a stop rule ended in too
     t_f = np.arange(n_frames) * frame_period_s
     obstacles = trace.obstacles
     truth = np.empty((n_frames, len(obstacles), 3))
     for i, ob in enumerate(obstacles):
         truth[:, i] = ob.position_rows(t_f).T
     present = np.nan_to_num(trace.visible[:n_frames], nan=0.0) > 0
-    frame, slot = np.nonzero(~np.isnan(log[:, :, TL_ID]))
-    rows = log[frame, slot]
     return score_tracks(truth, present, np.array([ob.radius_m for ob in obstacles]),
-                        frame, rows[:, TL_ID].astype(np.int64), rows[:, TL_EST : TL_EST + 9 : 3],
-                        rows[:, TL_STATUS] == CONFIRMED, match_m)  # fmt: skip
+                        rows[:, TL_FRAME].astype(np.int64), rows[:, TL_ID].astype(np.int64),
+                        rows[:, TL_EST : TL_EST + 9 : 3], rows[:, TL_STATUS] == CONFIRMED,
+                        match_m)  # fmt: skip
