@@ -33,7 +33,7 @@ def frame_ms(n_obstacles: int, algorithm: str, frames: int = 50) -> tuple[float,
     for f in range(frames):
         t0 = time.perf_counter()
         points = observe(x, f, f * a.spf, a.sighted, a.surfaces, a.centres, a.radii, a.lid,
-                         a.enclose, a.perception, a.work)  # fmt: skip
+                         a.enclose, a.perception, a.work, a.visible)  # fmt: skip
         frame_step(f, x, v, f * a.spf * a.dt, a.perception, a.tracker, a.guidance)
         times.append(time.perf_counter() - t0)
     return 1e3 * statistics.median(times[5:]), points
