@@ -102,8 +102,8 @@ def test_surface_point_count_is_the_lattice_size_and_never_overflows() -> None:
         (["lidar.period_s=1e300"], "lidar.period_s: 1e+300 s is 1.00e+302 steps"),
         (["lidar.period_s=30000", "duration_s=40000"], "in whole frames of lidar.period_s"),
         (["duration_s=1e-300"], "duration_s: 1e-300 s is less than one step of controller.dt_s"),
-        (["lidar.period_s=0.01", "duration_s=49000", "obstacles.0.point_spacing_m=0.0056"],
-         "duration_s: 49000 s is 4900000 steps; with 1939453 surface points they need about "
+        (["lidar.period_s=0.01", "duration_s=11600", "obstacles.0.point_spacing_m=0.0056"],
+         "duration_s: 11600 s is 1160000 steps; with 1939453 surface points they need about "
          "4.1 GiB (limit 4 GiB)"),
     ],
 )  # fmt: skip

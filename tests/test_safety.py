@@ -43,7 +43,7 @@ def test_code_in_a_scenario_is_data_and_outputs_stay_under_out(tmp_path: Path) -
     assert not canary.exists()
     assert list(work.iterdir()) == []  # nothing written outside --out
     written = sorted(p.name for p in (tmp_path / "out").iterdir())
-    assert written == [".hexavoid.lock", "summary.json", "trace.parquet"]
+    assert written == [".hexavoid.lock", "summary.json", "trace.parquet", "tracks.parquet"]
 
 
 @pytest.mark.slow

@@ -57,13 +57,16 @@ MAX_OBSTACLES = 64
 # the columns' temporaries
 BYTES_PER_STEP = 600
 # the frames' 20 columns 160 (sim.trace.FRAME_COLUMNS), the obstacles' centres and
-# velocities 48 (sim.inputs.build_world), and their temporaries
-BYTES_PER_FRAME = 220
+# velocities 48 (sim.inputs.build_world), the clusters' spheres 648 (16 of 5 columns and
+# their count: sim.inputs.perception_state), the track log 1536 (8 slots of 24 columns:
+# sim.inputs.tracker_state), and their temporaries
+BYTES_PER_FRAME = 2450
 # the lattice 24 (cached), the obstacle's copy 24 and its x, y, z rows 24
 # (world.obstacles, sim.inputs.build_world), the LiDAR's buffer 25 (sim.inputs.frame_work),
 # the farthest pair's 48 a point and 76 a cell at 2 points a cell
-# (perception.farthest_pair.farthest_pair_work)
-BYTES_PER_POINT = 210
+# (perception.farthest_pair.farthest_pair_work), the clustering's 209
+# (perception.clusters.cluster_work) and the joined patches' 24 (sim.inputs.frame_work)
+BYTES_PER_POINT = 445
 # each obstacle beyond the first (BYTES_PER_FRAME counts one): its centres and velocities 48
 # (sim.inputs.build_world) and its count of returned points 8 (the loop's ``visible``)
 BYTES_PER_OBSTACLE_FRAME = 56
