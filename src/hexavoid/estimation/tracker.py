@@ -34,7 +34,11 @@ Each frame, :func:`tracker_step` takes the measured spheres of the frame's clust
 one cluster, that cluster feeds it whether or not it gates, and the only live track is never
 deleted (it coasts on eq 22 as long as it stays alone). With one obstacle the tracker is then
 exactly the paper's single track (Section 4: started at the first detection, fed every
-return, never ended), which the one-obstacle goldens hold bit for bit.
+return, never ended), which the one-obstacle goldens hold bit for bit. A filter started at
+its first measurement (``init_at_first``: ``robust``'s) predicts well enough to gate, so its
+lone track takes an ungated cluster only while fresh (unseen at most ``coast_frames``
+frames); a stale one must gate. Else a lone track coasting behind the UAV took the next
+obstacle's first cluster, and its estimate read the jump as speed.
 """
 
 from __future__ import annotations
@@ -184,9 +188,11 @@ def _mark_merged(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, ratio:
 
 
 @njit
-def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: bool) -> None:
+def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: bool,
+            coast: int, init_first: bool) -> None:  # fmt: skip
     """Global nearest neighbour of the live tracks and the clusters not merged: ``assoc``;
-    with ``keep_last``, a lone track takes a lone cluster, gated or not (module doc)."""
+    with ``keep_last``, a lone track seen within ``coast`` frames takes a lone cluster, gated
+    or not (module doc)."""
     cost, rows, row_col, cols, aw = t.work[0], t.work[1], t.work[2], t.work[3], t.work[4]
     nr = nc = 0
     for k in range(t.info.shape[0]):
@@ -198,7 +204,13 @@ def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: 
         if not t.merged[j]:
             cols[nc] = j
             nc += 1
-    if keep_last and nr == 1 and nc == 1 and n_meas == 1:
+    if (
+        keep_last
+        and nr == 1
+        and nc == 1
+        and n_meas == 1
+        and (not init_first or t.info[rows[0], T_MISSES] <= coast)
+    ):
         t.assoc[cols[0]] = rows[0]
         return
     for r in range(nr):
@@ -251,7 +263,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
         return  # nothing seen, nothing tracked: nothing changes
     _predict(t, F, Q, delay)
     _mark_merged(t, meas, n_meas, gate_m, ratio)
-    _assign(t, meas, n_meas, gate_m, keep_last)
+    _assign(t, meas, n_meas, gate_m, keep_last, coast, init_first)
     n_live = _n_live(t)
     lone = keep_last and n_live == 1
     born = t.work[3]  # the clusters that start a track, judged before any update
