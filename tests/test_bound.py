@@ -136,7 +136,8 @@ def test_the_flight_without_avoidance_is_one_of_the_family() -> None:
     from hexavoid.vehicle.control import C_TILT, C_VMAX
 
     sc = load_scenario("sim2", ["duration_s=4"])
-    veh, ctl, B, B_pinv = flight_params(sc)
+    vehicle = flight_params(sc)
+    ctl = vehicle.controller
     still = np.zeros_like(ctl)
     still[C_TILT], still[C_VMAX] = ctl[C_TILT], ctl[C_VMAX]
     dt, n = sc.controller.dt_s, sc.n_steps
@@ -144,7 +145,7 @@ def test_the_flight_without_avoidance_is_one_of_the_family() -> None:
     states = np.zeros((n, 12))
     states[:, 1] = np.where(t > 0.5, 5.0 * (t - 0.5), 0.0)  # aside, along +y, from 0.5 s
     obstacle = np.array([[6.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])  # head on
-    got = bound_of(states, 50, n, obstacle, (veh, still, B, B_pinv), dt, 10.0)
+    got = bound_of(states, 50, n, obstacle, vehicle._replace(controller=still), dt, 10.0)
     centre = obstacle[0, :3] + obstacle[0, 3:6] * t[:, None]
     held = float((np.linalg.norm(states[:, :3] - centre, axis=1) - 1.0).min())
     assert held > 0.5 and got.min_separation_m == pytest.approx(held, abs=1e-12)

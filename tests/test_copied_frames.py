@@ -51,9 +51,8 @@ def test_the_paper_runs_are_the_same_with_their_nominal_flight(name, algorithm) 
 
 def _marked(nominal: Nominal) -> Nominal:
     """``nominal`` with every wrench of its flight set to a value no run makes."""
-    states, wrenches, velocities_ned, frames, n_frames = nominal.flight
-    marked = np.full_like(wrenches, 1234.5)
-    return nominal._replace(flight=(states, marked, velocities_ned, frames, n_frames))
+    flight = nominal.flight
+    return nominal._replace(flight=flight._replace(wrenches=np.full_like(flight.wrenches, 1234.5)))
 
 
 def test_frames_are_copied_until_the_run_avoids(sim3_nominal) -> None:

@@ -34,6 +34,8 @@ from hexavoid.sim.frame import frame_step, observe
 from hexavoid.sim.inputs import frame_work, guidance_state, perception_state, tracker_state
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import load_scenario
+from hexavoid.sim.stages import SightedFrames
+from hexavoid.sim.trace import FRAME_COLUMNS
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
 from hexavoid.world.obstacles import sphere_surface_points
@@ -106,7 +108,7 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     radii = np.array([1.0])
     work = frame_work((surface,))
     visible = np.empty((frames, 1))
-    sighted = (np.empty((0, N_STATE)), np.empty((0, 20)), visible[:0], 0)
+    sighted = SightedFrames(np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), visible[:0], 0)
     out = np.empty((frames, 2))
     for f in range(frames):
         t0 = time.perf_counter()

@@ -37,6 +37,7 @@ from hexavoid.jit import njit
 from hexavoid.sim.inputs import flight_params
 from hexavoid.sim.result import SimResult
 from hexavoid.sim.scenario import Scenario
+from hexavoid.sim.stages import FlightParams
 from hexavoid.vehicle.control import control
 from hexavoid.vehicle.dynamics import V_W2MAX, rk4_into
 from hexavoid.vehicle.mixer import mix_into
@@ -111,15 +112,16 @@ class Bound:
 
 def bound_of(
     states: np.ndarray, first_detection_step: int | None, n_steps: int, obstacles: np.ndarray,
-    vehicle: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], dt: float,
+    vehicle: FlightParams, dt: float,
     aim_distance_m: float,
 ) -> Bound:  # fmt: skip
     """The bound of an encounter whose flight without avoidance recorded ``states`` (k, 12)
     at the starts of its steps of ``dt`` [s] (it may have stopped early, at its goal) and
     first detected an obstacle at step ``first_detection_step`` (None: never); the
-    manoeuvres fly until step ``n_steps`` (the scenario's duration). ``vehicle`` = (veh, ctl,
-    B, B_pinv) as the run's loop packs them; ``obstacles`` (m, 10): r0, v0, a [NED], radius."""
-    veh, ctl, B, B_pinv = vehicle
+    manoeuvres fly until step ``n_steps`` (the scenario's duration). ``vehicle`` as the run's
+    loop packs it (:func:`~hexavoid.sim.inputs.flight_params`); ``obstacles`` (m, 10): r0, v0,
+    a [NED], radius."""
+    veh, ctl, B, B_pinv = vehicle.vehicle, vehicle.controller, vehicle.B, vehicle.B_pinv
     k_end = states.shape[0]
     nominal = np.array([_separation(states[k], k * dt, obstacles) for k in range(k_end)])
     before = np.minimum.accumulate(np.concatenate(([math.inf], nominal)))  # before[k]: steps < k

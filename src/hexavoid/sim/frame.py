@@ -12,7 +12,6 @@ flown or copied from a nominal flight).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,6 +32,16 @@ from hexavoid.perception.same_sphere import join_same_spheres
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
+from hexavoid.sim.stages import (
+    FlightParams,
+    FrameWork,
+    GuidanceInputs,
+    NominalFlight,
+    Perception,
+    SightedFrames,
+    StopRule,
+    TrackerInputs,
+)
 from hexavoid.sim.trace import (
     FRAME_CMD,
     FRAME_EST,
@@ -42,9 +51,6 @@ from hexavoid.sim.trace import (
     FRAME_N_VISIBLE,
     FRAME_R_S,
 )
-
-if TYPE_CHECKING:  # the loop's inputs are built by sim.inputs, which imports these stages
-    from hexavoid.sim.inputs import Perception, TrackerInputs
 
 __all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
            "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
@@ -60,11 +66,11 @@ TRACK_LOG_COLUMNS = TL_VAR + 9
 
 @njit
 def sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np.ndarray,
-          lid: np.ndarray, buf: tuple, counts: np.ndarray) -> np.ndarray:  # fmt: skip
-    """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``buf[0]`` (``buf`` of
-    :func:`~hexavoid.sim.inputs.frame_work`); spheres out of reach are skipped. ``counts``
+          lid: np.ndarray, work: FrameWork, counts: np.ndarray) -> np.ndarray:  # fmt: skip
+    """All points the LiDAR returns in frame ``f`` (n, 3), a view of ``work.points`` (``work``
+    of :func:`~hexavoid.sim.inputs.frame_work`); spheres out of reach are skipped. ``counts``
     (obstacles,) gets how many of them are each obstacle's (the truth, never perceived)."""
-    points, inside = buf
+    points, inside = work.points, work.inside
     total = 0
     for i in range(radii.shape[0]):
         n = 0
@@ -105,44 +111,42 @@ def _same_state(x: np.ndarray, states: np.ndarray, k: int) -> bool:
 
 
 @njit
-def _seen_before(sighted: tuple, f: int, k0: int, x: np.ndarray) -> bool:
+def _seen_before(sighted: SightedFrames, f: int, k0: int, x: np.ndarray) -> bool:
     """Whether ``sighted`` (a :class:`~hexavoid.sim.inputs.Sighting`'s frames) started frame
     ``f`` (first step ``k0``) in the state ``x``, and so saw what this run sees in it."""
-    states, _, _, n_frames = sighted
-    return f < n_frames and _same_state(x, states, k0)
+    return f < sighted.n_frames and _same_state(x, sighted.states, k0)
 
 
 @njit
 def observe(
-    x: np.ndarray, f: int, k0: int, sighted: tuple, surfaces: tuple, centres: np.ndarray,
-    radii: np.ndarray, lid: np.ndarray, enclose: int, perception: Perception, work: tuple,
-    visible: np.ndarray,
+    x: np.ndarray, f: int, k0: int, sighted: SightedFrames, surfaces: tuple,
+    centres: np.ndarray, radii: np.ndarray, lid: np.ndarray, enclose: int,
+    perception: Perception, work: FrameWork, visible: np.ndarray,
 ) -> int:  # fmt: skip
     """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: returns the
     number of points and writes row ``f`` of ``perception`` (a
-    :class:`~hexavoid.sim.inputs.Perception`): the clusters' spheres ``[cx, cy, cz, r,
+    :class:`~hexavoid.sim.stages.Perception`): the clusters' spheres ``[cx, cy, cz, r,
     points]`` (:func:`~hexavoid.perception.clusters.clusters_into`, then
     :func:`~hexavoid.perception.same_sphere.join_same_spheres`, then
     :func:`~hexavoid.perception.cluster_spheres.measure_clusters` by the model ``enclose``)
     and their number, and row ``f`` of ``visible`` (frames, obstacles): each obstacle's count
     of returned points. All of it is copied from ``sighted`` (its spheres:
     ``perception.sighted``) when it started the frame in the same state."""
-    spheres, n_spheres, (seen_spheres, seen_n) = perception.spheres, perception.n_spheres, \
-        perception.sighted  # fmt: skip
+    spheres, n_spheres, seen = perception.spheres, perception.n_spheres, perception.sighted
     if _seen_before(sighted, f, k0, x):
-        copy_into(visible[f], sighted[2][f])
-        n = seen_n[f]
+        copy_into(visible[f], sighted.visible[f])
+        n = seen.n_spheres[f]
         for c in range(n):
-            copy_into(spheres[f, c], seen_spheres[f, c])
+            copy_into(spheres[f, c], seen.spheres[f, c])
         n_spheres[f] = n
-        return int(sighted[1][f, FRAME_N_VISIBLE])
-    pts = sense(x, f, surfaces, centres, radii, lid, work[0], visible[f])
+        return int(sighted.frames[f, FRAME_N_VISIBLE])
+    pts = sense(x, f, surfaces, centres, radii, lid, work, visible[f])
     n = 0
     if pts.shape[0] > 0:
-        cw = work[2]
+        cw = work.clusters
         n = clusters_into(pts, perception.tol_m, perception.min_points, cw)
-        n = join_same_spheres(pts, cw, n, perception.same_sphere_m, work[3])
-        n = measure_clusters(cw, n, enclose, work[1], spheres[f])
+        n = join_same_spheres(pts, cw, n, perception.same_sphere_m, work.union)
+        n = measure_clusters(cw, n, enclose, work.farthest_pair, spheres[f])
         for c in range(n):
             spheres[f, c, S_POINTS] = cw.starts[c + 1] - cw.starts[c]
     n_spheres[f] = n
@@ -180,7 +184,7 @@ def primary_track(tracker: TrackerInputs) -> int:
 
 @njit
 def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
-    """Advance the tracker (``tracker``, a :class:`~hexavoid.sim.inputs.TrackerInputs`) one
+    """Advance the tracker (``tracker``, a :class:`~hexavoid.sim.stages.TrackerInputs`) one
     frame with row ``f`` of ``perception``'s spheres, mark the tracks guidance may use
     (:func:`usable`) and write the frame's rows of the track log."""
     spheres, n = perception.spheres[f], perception.n_spheres[f]
@@ -206,22 +210,21 @@ def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
 @njit
 def decide_builtin(
     f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: Perception,
-    tracker: TrackerInputs, guidance: tuple,
+    tracker: TrackerInputs, guidance: GuidanceInputs,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
-    """The built-in algorithm's decision (``guidance``'s code) on the tracked frame ``f``:
+    """The built-in algorithm's decision (``guidance.algorithm``) on the tracked frame ``f``:
     ``(mode, r_cmd_ned, psi_cmd)``."""
-    t, delay, use = tracker.tracks, tracker.filt.delay_steps, tracker.use
-    algorithm, opts, goal, d_sm, hold_s, memory = guidance
+    t, delay, use, g = tracker.tracks, tracker.filt.delay_steps, tracker.use, guidance
     return guidance_over(
-        algorithm, t_s, x[0:3], v_ned, t.x, t.meta, use, delay, perception.spheres[f],
-        perception.n_spheres[f], d_sm, hold_s, opts, goal, memory,
+        g.algorithm, t_s, x[0:3], v_ned, t.x, t.meta, use, delay, perception.spheres[f],
+        perception.n_spheres[f], g.safety_margin_m, g.hold_s, g.opts, g.goal_ned_m, g.memory,
     )  # fmt: skip
 
 
 @njit
 def decide_kernel(
     f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: Perception,
-    tracker: TrackerInputs, guidance: tuple, kernel: tuple,
+    tracker: TrackerInputs, guidance: GuidanceInputs, kernel: tuple,
 ) -> tuple[int, np.ndarray, float, bool]:  # fmt: skip
     """An entry point's decision on the tracked frame ``f`` (``kernel`` = (decide, memory):
     :mod:`hexavoid.guidance.kernel`): ``(mode, r_cmd_ned, psi_cmd, valid)``, the yaw by
@@ -231,10 +234,10 @@ def decide_kernel(
     than GOAL (0) or AVOID (1), or an aiming point other than 3 finite floats."""
     decide, kernel_memory = kernel
     t, filt = tracker.tracks, tracker.filt
-    goal, d_sm, memory = guidance[2], guidance[3], guidance[5]
+    goal, d_sm, memory = guidance.goal_ned_m, guidance.safety_margin_m, guidance.memory
     k = primary_track(tracker)
     if k >= 0:
-        xh, P, radius_max = t.x[k], t.P[k], t.meta[k, 2]
+        xh, P, radius_max = t.x[k], t.P[k], t.meta[k, M_RADIUS]
         ready = track_ready(t.meta[k], filt.delay_steps)
     else:
         xh, P, ready, radius_max = filt.x0, filt.P0, False, 0.0
@@ -260,7 +263,7 @@ def decide_kernel(
 @njit
 def frame_step(
     f: int, x: np.ndarray, v_ned: np.ndarray, t_s: float, perception: Perception,
-    tracker: TrackerInputs, guidance: tuple,
+    tracker: TrackerInputs, guidance: GuidanceInputs,
 ) -> tuple[int, np.ndarray, float]:  # fmt: skip
     """One LiDAR frame ``f`` after perception (:func:`observe`): track, decide. Returns the
     guidance mode, r_cmd_ned and psi_cmd."""
@@ -305,19 +308,20 @@ def _clear(x: np.ndarray, v_ned: np.ndarray, f: int, centres: np.ndarray,
 
 @njit
 def ends_at_goal(
-    stop: tuple, mode: int, f: int, k0: int, x: np.ndarray, v_ned: np.ndarray, goal: np.ndarray,
+    stop: StopRule, mode: int, f: int, k0: int, x: np.ndarray, v_ned: np.ndarray,
+    goal: np.ndarray,
     centres: np.ndarray, velocities: np.ndarray, states: np.ndarray, wrenches: np.ndarray,
     velocities_ned: np.ndarray,
 ) -> bool:  # fmt: skip
-    """The stop rule ``goal_and_clear`` (``stop`` = (on, tolerance_m, speed_mps)): near the
-    goal, slow, not avoiding, every range opening. When it holds, step ``k0`` is recorded as
-    the run's last (it flies no wrench) and True is returned."""
-    stop_at_goal, tol_m, speed_mps = stop
+    """The stop rule ``goal_and_clear`` (``stop.at_goal``): within ``stop.tolerance_m`` of
+    the goal [m, NED], slower than ``stop.speed_mps``, not avoiding, every range opening. When
+    it holds, step ``k0`` is recorded as the run's last (it flies no wrench) and True is
+    returned."""
     if (
-        stop_at_goal and mode != AVOID and f > 0
+        stop.at_goal and mode != AVOID and f > 0
         and math.sqrt((x[0] - goal[0]) ** 2 + (x[1] - goal[1]) ** 2 + (x[2] - goal[2]) ** 2)
-        <= tol_m
-        and math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2) < speed_mps
+        <= stop.tolerance_m
+        and math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2) < stop.speed_mps
         and _clear(x, v_ned, f, centres, velocities)
     ):  # fmt: skip
         copy_into(states[k0], x)
@@ -328,24 +332,24 @@ def ends_at_goal(
 
 
 @njit
-def _follows(nominal: tuple, f: int, k0: int, x: np.ndarray, r_cmd: np.ndarray,
+def _follows(nominal: NominalFlight, f: int, k0: int, x: np.ndarray, r_cmd: np.ndarray,
              psi_cmd: float) -> bool:  # fmt: skip
     """Whether frame ``f`` (first step ``k0``) starts in the state and with the command of
     ``nominal`` (:func:`~hexavoid.sim.loop.nominal_flight`), and ``nominal`` holds the state
     after it."""
-    states, _, _, frames, n_frames = nominal
-    if f + 1 >= n_frames or not _same(psi_cmd, frames[f, FRAME_CMD + 3]):
+    frames = nominal.frames
+    if f + 1 >= nominal.n_frames or not _same(psi_cmd, frames[f, FRAME_CMD + 3]):
         return False
     for i in range(3):
         if not _same(r_cmd[i], frames[f, FRAME_CMD + i]):
             return False
-    return _same_state(x, states, k0)
+    return _same_state(x, nominal.states, k0)
 
 
 @njit
 def advance(
     x: np.ndarray, f: int, k0: int, spf: int, dt: float, r_cmd: np.ndarray, psi_cmd: float,
-    vehicle: tuple, nominal: tuple, states: np.ndarray, wrenches: np.ndarray,
+    vehicle: FlightParams, nominal: NominalFlight, states: np.ndarray, wrenches: np.ndarray,
     velocities_ned: np.ndarray,
 ) -> tuple[np.ndarray, bool]:  # fmt: skip
     """The frame's ``spf`` steps of ``dt`` [s] from state ``x`` holding the command, recorded
@@ -353,11 +357,11 @@ def advance(
     same command, else flown. Returns the state after them and False on divergence."""
     if _follows(nominal, f, k0, x, r_cmd, psi_cmd):
         for k in range(k0, k0 + spf):
-            copy_into(states[k], nominal[0][k])
-            copy_into(wrenches[k], nominal[1][k])
-            copy_into(velocities_ned[k], nominal[2][k])
-        return nominal[0][k0 + spf].copy(), True
-    veh, ctl, B, B_pinv = vehicle
+            copy_into(states[k], nominal.states[k])
+            copy_into(wrenches[k], nominal.wrenches[k])
+            copy_into(velocities_ned[k], nominal.velocities_ned[k])
+        return nominal.states[k0 + spf].copy(), True
+    v = vehicle
     steps = slice(k0, k0 + spf)
-    return fly(x, r_cmd, psi_cmd, ctl, veh, B, B_pinv, dt, states[steps], wrenches[steps],
-               velocities_ned[steps])  # fmt: skip
+    return fly(x, r_cmd, psi_cmd, v.controller, v.vehicle, v.B, v.B_pinv, dt, states[steps],
+               wrenches[steps], velocities_ned[steps])  # fmt: skip

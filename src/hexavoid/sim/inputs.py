@@ -1,7 +1,7 @@
 """A scenario packed into the arguments of :func:`hexavoid.sim.loop.run_frames`.
 
-The compiled loop takes flat arrays and tuples of them; this module is where a validated
-:class:`~hexavoid.sim.scenario.Scenario` becomes them, once a run.
+The compiled loop takes flat arrays and the NamedTuples of :mod:`hexavoid.sim.stages`; this
+module is where a validated :class:`~hexavoid.sim.scenario.Scenario` becomes them, once a run.
 """
 
 from __future__ import annotations
@@ -11,14 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hexavoid.estimation.tracker import (
-    TrackerParams,
-    TrackFilter,
-    Tracks,
-    new_tracks,
-    pack_tracker,
-    tracker_filter,
-)
+from hexavoid.estimation.tracker import TrackerParams, new_tracks, pack_tracker, tracker_filter
 from hexavoid.guidance.command import algorithm_code, new_memory
 from hexavoid.guidance.kernel import KERNEL_MEMORY, NO_KERNEL, checked_kernel
 from hexavoid.guidance.options import GuidanceParams, pack_guidance
@@ -31,6 +24,17 @@ from hexavoid.perception.params import PerceptionParams
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
 from hexavoid.sim.scenario import Scenario
+from hexavoid.sim.stages import (
+    FlightParams,
+    FrameWork,
+    GuidanceInputs,
+    NominalFlight,
+    Perception,
+    SightedFrames,
+    SightedSpheres,
+    StopRule,
+    TrackerInputs,
+)
 from hexavoid.sim.trace import FRAME_COLUMNS
 from hexavoid.vehicle.control import pack_controller
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle
@@ -41,9 +45,7 @@ __all__ = [
     "World",
     "build_world",
     "frame_work",
-    "Perception",
     "perception_state",
-    "TrackerInputs",
     "tracker_state",
     "guidance_state",
     "kernel_state",
@@ -68,7 +70,7 @@ class World(NamedTuple):
     centres: np.ndarray  # (obstacles, frames, 3) [m, NED] at the frame times
     velocities: np.ndarray  # (obstacles, frames, 3) [m/s, NED]
     radii: np.ndarray  # (obstacles,) [m]
-    work: tuple  # frame_work(surfaces)
+    work: FrameWork  # frame_work(surfaces)
 
 
 def build_world(sc: Scenario) -> World:
@@ -93,51 +95,27 @@ def build_world(sc: Scenario) -> World:
     return World(obstacles, surfaces, centres, velocities, radii, frame_work(surfaces))
 
 
-def frame_work(surfaces: tuple) -> tuple:
+def frame_work(surfaces: tuple) -> FrameWork:
     """The scratch space of a frame, allocated once a world: for the LiDAR test
     (:func:`~hexavoid.sim.frame.sense`) room for every point of the ``surfaces`` (each (3, n))
     and a flag for each, the farthest-pair search's arrays for as many points, the
     clustering's (:func:`~hexavoid.perception.clusters.cluster_work`) and room for as many
     points again (:func:`~hexavoid.perception.same_sphere.join_same_spheres`)."""
     n = max(1, sum(s.shape[1] for s in surfaces))
-    return ((np.empty((n, 3)), np.empty(n, dtype=np.bool_)), farthest_pair_work(n),
-            cluster_work(n), np.empty((n, 3)))  # fmt: skip
+    return FrameWork(np.empty((n, 3)), np.empty(n, dtype=np.bool_), farthest_pair_work(n),
+                     cluster_work(n), np.empty((n, 3)))  # fmt: skip
 
 
-class Perception(NamedTuple):
-    """The ``perception`` argument of the loop: the clustering's settings and, per frame, the
-    measured spheres of its clusters (:func:`~hexavoid.sim.frame.observe`)."""
-
-    tol_m: float  # [m] points this close join one cluster
-    min_points: int  # a smaller component is noise
-    same_sphere_m: float  # [m] clusters on one sphere this closely are one (0: never)
-    spheres: np.ndarray  # output (frames, C, 5): [cx, cy, cz, r, points] [m, NED] a cluster
-    n_spheres: np.ndarray  # output (frames,) int64: the clusters measured (at most C)
-    sighted: tuple  # (spheres, n_spheres) of a sighting's run, copied with its frames
-
-
-_NO_SPHERES = (np.empty((0, 1, 5)), np.empty(0, np.int64))
+_NO_SPHERES = SightedSpheres(np.empty((0, 1, 5)), np.empty(0, np.int64))
 
 
 def perception_state(pp: PerceptionParams, n_frames: int,
-                     sighted: tuple = _NO_SPHERES) -> Perception:  # fmt: skip
+                     sighted: SightedSpheres = _NO_SPHERES) -> Perception:  # fmt: skip
     """The ``perception`` argument for ``n_frames`` frames (``sighted``: a
     :class:`Sighting`'s ``spheres``)."""
     return Perception(float(pp.cluster_tol_m), int(pp.min_points), float(pp.same_sphere_m),
                       np.full((n_frames, pp.max_clusters, 5), np.nan),
                       np.zeros(n_frames, np.int64), sighted)  # fmt: skip
-
-
-class TrackerInputs(NamedTuple):
-    """The ``tracker`` argument of the loop: the multi-target tracker's state and settings
-    (:mod:`hexavoid.estimation.tracker`), the tracks guidance may use this frame and the log."""
-
-    tracks: Tracks  # K slots, each with track.py's arrays (the paper's filter)
-    filt: TrackFilter  # every track's filter and life cycle, from the algorithm's estimator
-    params: np.ndarray  # pack_tracker
-    use: np.ndarray  # (K,) bool: the tracks guidance may use (sim.frame.usable)
-    log: np.ndarray  # output (frames * K, TRACK_LOG_COLUMNS): a row a live track a frame
-    n_log: np.ndarray  # output (1,) int64: the rows of ``log`` written
 
 
 def tracker_state(ep: EstimatorParams, tp: TrackerParams, max_clusters: int, period_s: float,
@@ -155,14 +133,14 @@ def tracker_state(ep: EstimatorParams, tp: TrackerParams, max_clusters: int, per
 
 def guidance_state(
     gp: GuidanceParams, goal_ned: np.ndarray, psi0_rad: float, robust: np.ndarray | None = None
-) -> tuple:
-    """The ``guidance`` tuple of the frame step; ``robust`` (:func:`pack_robust`) is appended
-    to the options (``G_ROBUST`` on), which ``robust`` reads."""
+) -> GuidanceInputs:
+    """The ``guidance`` argument of the frame step; ``robust`` (:func:`pack_robust`) is
+    appended to the options (``G_ROBUST`` on), which ``robust`` reads."""
     opts = pack_guidance(gp)
     if robust is not None:
         opts = np.concatenate((opts, robust))
-    return (algorithm_code(gp.algorithm), opts, goal_ned, gp.safety_margin_m,
-            gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
+    return GuidanceInputs(algorithm_code(gp.algorithm), opts, goal_ned, gp.safety_margin_m,
+                          gp.avoid_hold_s, new_memory(psi0_rad))  # fmt: skip
 
 
 def kernel_state(gp: GuidanceParams) -> tuple:
@@ -190,7 +168,7 @@ class LoopInputs(NamedTuple):
     x: np.ndarray  # the UAV's state at t = 0, overwritten by the run
     spf: int
     dt: float
-    vehicle: tuple
+    vehicle: FlightParams
     lid: np.ndarray
     surfaces: tuple
     centres: np.ndarray
@@ -199,36 +177,36 @@ class LoopInputs(NamedTuple):
     enclose: int
     perception: Perception
     tracker: TrackerInputs
-    guidance: tuple
+    guidance: GuidanceInputs
     kernel: tuple  # (decide, memory): guidance.kernel
-    stop: tuple
-    nominal: tuple
-    sighted: tuple
+    stop: StopRule
+    nominal: NominalFlight
+    sighted: SightedFrames
     states: np.ndarray
     wrenches: np.ndarray
     velocities_ned: np.ndarray
     frames: np.ndarray
     visible: np.ndarray  # output (frames, obstacles): each obstacle's points seen; NaN until then
-    work: tuple
+    work: FrameWork
 
 
 class Nominal(NamedTuple):
     """A flight with no obstacle (:func:`~hexavoid.sim.loop.nominal_flight`) and what its
     100 Hz part depended on."""
 
-    flight: tuple  # the ``nominal`` argument of run_frames
+    flight: NominalFlight  # the ``nominal`` argument of run_frames
     depends_on: tuple  # the packed vehicle and controller, the step and the steps per frame
 
 
-def _flight_dependencies(vehicle: tuple, dt: float, spf: int) -> tuple:
+def _flight_dependencies(vehicle: FlightParams, dt: float, spf: int) -> tuple:
     return tuple(a.tobytes() for a in vehicle) + (dt, spf)
 
 
 def nominal_of(inputs: LoopInputs, n_frames: int) -> Nominal:
     """The first ``n_frames`` frames that ``run_frames`` flew into ``inputs``, as a nominal
     flight."""
-    return Nominal((inputs.states, inputs.wrenches, inputs.velocities_ned, inputs.frames,
-                    n_frames),
+    return Nominal(NominalFlight(inputs.states, inputs.wrenches, inputs.velocities_ned,
+                                 inputs.frames, n_frames),
                    _flight_dependencies(inputs.vehicle, inputs.dt, inputs.spf))  # fmt: skip
 
 
@@ -241,12 +219,12 @@ class Sighting(NamedTuple):
     world: World
     depends_on: tuple  # the obstacles, the LiDAR, the bounding and the frame times
     visible: np.ndarray  # (frames, obstacles): each obstacle's points returned in each frame
-    spheres: tuple = _NO_SPHERES  # its clusters' spheres: Perception's (spheres, n_spheres)
+    spheres: SightedSpheres = _NO_SPHERES  # its clusters' spheres (Perception's outputs)
 
-    def sighted(self) -> tuple:
-        """The ``sighted`` argument of run_frames: (states, frames, visible, n_frames)."""
+    def sighted(self) -> SightedFrames:
+        """The ``sighted`` argument of run_frames."""
         states, frames, n_frames = self.flight
-        return states, frames, self.visible, n_frames
+        return SightedFrames(states, frames, self.visible, n_frames)
 
 
 def _sighting_dependencies(sc: Scenario) -> tuple:
@@ -265,19 +243,21 @@ def sighting_of(sc: Scenario, world: World, inputs: LoopInputs, k_end: int) -> S
     n_frames = -(-k_end // inputs.spf)  # the frame a run stopped in was sensed too
     p = inputs.perception
     return Sighting((inputs.states, inputs.frames, n_frames), world, _sighting_dependencies(sc),
-                    inputs.visible, (p.spheres, p.n_spheres))  # fmt: skip
+                    inputs.visible, SightedSpheres(p.spheres, p.n_spheres))  # fmt: skip
 
 
-_NO_NOMINAL = (np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
-               np.empty((0, FRAME_COLUMNS)), 0)  # fmt: skip
-_NO_SIGHTING = (np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), np.empty((0, 0)), 0)
+_NO_NOMINAL = NominalFlight(np.empty((0, N_STATE)), np.empty((0, 4)), np.empty((0, 3)),
+                            np.empty((0, FRAME_COLUMNS)), 0)  # fmt: skip
+_NO_SIGHTING = SightedFrames(np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)),
+                             np.empty((0, 0)), 0)  # fmt: skip
 
 
-def flight_params(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(veh, ctl, B, B_pinv)``: the vehicle, its controller (the speed limit included) and
-    the allocation matrix and its inverse, as the 100 Hz loop takes them."""
-    return (pack_vehicle(sc.vehicle), pack_controller(sc.controller, sc.guidance.speed_limit_mps),
-            allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
+def flight_params(sc: Scenario) -> FlightParams:
+    """The vehicle, its controller (the speed limit included) and the allocation matrix and
+    its inverse, as the 100 Hz loop takes them."""
+    return FlightParams(pack_vehicle(sc.vehicle),
+                        pack_controller(sc.controller, sc.guidance.speed_limit_mps),
+                        allocation_matrix(sc.vehicle), allocation_pinv(sc.vehicle))  # fmt: skip
 
 
 def loop_inputs(
@@ -314,7 +294,7 @@ def loop_inputs(
                        pack_robust(gp.robust, sc.controller, sc.vehicle, sc.lidar,
                                    gp.speed_limit_mps) if robust else None),
         kernel_state(gp),
-        (gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
+        StopRule(gp.stop_rule == "goal_and_clear", gp.goal_tolerance_m, gp.goal_speed_mps),
         _NO_NOMINAL if nominal is None else nominal.flight,
         _NO_SIGHTING if sighting is None else sighting.sighted(),
         np.empty((n_total, N_STATE)), np.empty((n_total, 4)), np.empty((n_total, 3)),

@@ -40,9 +40,7 @@ from hexavoid.sim.frame import (
 from hexavoid.sim.inputs import (
     LoopInputs,
     Nominal,
-    Perception,
     Sighting,
-    TrackerInputs,
     World,
     build_world,
     loop_inputs,
@@ -51,6 +49,16 @@ from hexavoid.sim.inputs import (
 )
 from hexavoid.sim.result import ExitStatus, SimResult
 from hexavoid.sim.scenario import Scenario
+from hexavoid.sim.stages import (
+    FlightParams,
+    FrameWork,
+    GuidanceInputs,
+    NominalFlight,
+    Perception,
+    SightedFrames,
+    StopRule,
+    TrackerInputs,
+)
 from hexavoid.sim.trace import FRAME_MODE, Trace
 from hexavoid.vehicle.dynamics import velocity_ned
 
@@ -63,37 +71,31 @@ RUN_TIME_LIMIT, RUN_GOAL_REACHED, RUN_DIVERGED, RUN_KERNEL_REFUSED = 0, 1, 2, 3
 
 @njit
 def run_frames(
-    x: np.ndarray, spf: int, dt: float, vehicle: tuple, lid: np.ndarray, surfaces: tuple,
-    centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray, enclose: int,
-    perception: Perception, tracker: TrackerInputs, guidance: tuple, kernel: tuple, stop: tuple,
-    nominal: tuple, sighted: tuple,
+    x: np.ndarray, spf: int, dt: float, vehicle: FlightParams, lid: np.ndarray,
+    surfaces: tuple, centres: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
+    enclose: int, perception: Perception, tracker: TrackerInputs, guidance: GuidanceInputs,
+    kernel: tuple, stop: StopRule, nominal: NominalFlight, sighted: SightedFrames,
     states: np.ndarray, wrenches: np.ndarray, velocities_ned: np.ndarray, frames: np.ndarray,
-    visible: np.ndarray, work: tuple,
+    visible: np.ndarray, work: FrameWork,
 ) -> tuple[int, int]:  # fmt: skip
     """Fly every frame; returns (RUN_* status, number of 100 Hz steps recorded).
 
-    ``vehicle`` = (veh, ctl, B, B_pinv); ``perception`` a
-    :class:`~hexavoid.sim.inputs.Perception`, ``tracker`` a
-    :class:`~hexavoid.sim.inputs.TrackerInputs`; ``guidance`` = (algorithm, opts, goal,
-    safety_margin_m, hold_s, memory); ``kernel`` = (decide, memory) of an entry point
-    (:mod:`hexavoid.guidance.kernel`; called when ``algorithm`` is ``A_KERNEL``; an invalid
-    decision ends the run with ``RUN_KERNEL_REFUSED`` at its frame's first step);
-    ``stop`` = (stop_at_goal, tolerance_m, speed_mps);
-    ``nominal`` = (states, wrenches, velocities_ned, frames, n_frames) of a nominal flight
-    (n_frames 0: none);
-    ``sighted`` = (states, frames, visible, n_frames) of a
-    :class:`~hexavoid.sim.inputs.Sighting` (its spheres in ``perception``); ``visible``
-    (frames, obstacles) gets each obstacle's count of returned points in each frame sensed or
-    copied.
+    The NamedTuple arguments are :mod:`hexavoid.sim.stages`'; ``kernel`` = (decide, memory)
+    of an entry point (:mod:`hexavoid.guidance.kernel`; called when ``guidance.algorithm`` is
+    ``A_KERNEL``; an invalid decision ends the run with ``RUN_KERNEL_REFUSED`` at its frame's
+    first step); ``nominal`` a nominal flight's frames (``n_frames`` 0: none), ``sighted`` a
+    :class:`~hexavoid.sim.inputs.Sighting`'s (its spheres in ``perception.sighted``);
+    ``visible`` (frames, obstacles) gets each obstacle's count of returned points in each
+    frame sensed or copied.
     """
-    goal, d_sm = guidance[2], guidance[3]
+    goal, d_sm = guidance.goal_ned_m, guidance.safety_margin_m
     for f in range(frames.shape[0]):
         k0 = f * spf
         t_s = k0 * dt
         v_ned = velocity_ned(x)
         n_seen = observe(x, f, k0, sighted, surfaces, centres, radii, lid, enclose, perception,
                          work, visible)  # fmt: skip
-        if guidance[0] == A_KERNEL:
+        if guidance.algorithm == A_KERNEL:
             track_frame(f, perception, tracker)
             mode, r_cmd, psi_cmd, valid = decide_kernel(f, x, v_ned, t_s, perception, tracker,
                                                         guidance, kernel)  # fmt: skip

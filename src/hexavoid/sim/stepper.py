@@ -87,7 +87,7 @@ class Stepper:
         self._seen: int | None = None  # this frame's points, once sensed and tracked
         self._end: tuple[int, int] | None = None
         self._flown: tuple[int, int] | None = None  # the steps [k0, k1) the last frame recorded
-        ctl = self._in.vehicle[1]
+        ctl = self._in.vehicle.controller
         self._kp_h = ctl[C_WH] / (2.0 * ctl[C_ZH])  # eqs 8-9: v_cmd = K_p (r_cmd - r)
         self._kz = ctl[C_WV] / (2.0 * ctl[C_ZV])  # eq 7 as a velocity loop of that damping
 
@@ -139,7 +139,7 @@ class Stepper:
     def _view(self, spheres: tuple[Sphere | None, ...]) -> View:
         a, x = self._in, self._x
         t, filt, use = a.tracker.tracks, a.tracker.filt, a.tracker.use
-        d_sm = a.guidance[3]
+        d_sm = a.guidance.safety_margin_m
         fed = np.full(t.info.shape[0], -1)
         if spheres[0] is not None:
             for j in range(len(spheres)):
@@ -158,7 +158,7 @@ class Stepper:
         return View(
             frame=self._f, t_s=self._t_s(), r_ned=_frozen(x[0:3]),
             v_ned=_frozen(velocity_ned(x)), euler_rad=_frozen(x[6:9]),
-            omega_body_radps=_frozen(x[9:12]), goal_ned=_frozen(a.guidance[2]),
+            omega_body_radps=_frozen(x[9:12]), goal_ned=_frozen(a.guidance.goal_ned_m),
             tracks=tracks, measured=spheres, options=self.scenario.guidance,
             kp_h_per_s=float(self._kp_h), kz_per_s=float(self._kz),
         )  # fmt: skip
@@ -177,7 +177,7 @@ class Stepper:
             k = primary_track(tr)
             xh = tr.tracks.x[max(k, 0)]
             facing = mode == AVOID and k >= 0
-            psi = yaw_command(mode, facing, xh[0], xh[3], self._x[0:3], g[2], g[5])
+            psi = yaw_command(mode, facing, xh[0], xh[3], self._x[0:3], g.goal_ned_m, g.memory)
         self._fly(mode, r_cmd, psi)
 
     def kernel_command(self, kernel: Any, memory: np.ndarray) -> tuple[int, np.ndarray, float]:
@@ -198,8 +198,9 @@ class Stepper:
         sphere = a.perception.spheres[f, 0] if n > 0 else np.zeros(5)
         try:
             mode, aim = kernel(self._t_s(), x[0:3].copy(), velocity_ned(x), xh.copy(), P.copy(),
-                               ready, radius_max + a.guidance[3], n > 0, sphere[0:3].copy(),
-                               float(sphere[3]), a.guidance[2].copy(), memory)  # fmt: skip
+                               ready, radius_max + a.guidance.safety_margin_m, n > 0,
+                               sphere[0:3].copy(), float(sphere[3]),
+                               a.guidance.goal_ned_m.copy(), memory)  # fmt: skip
         except Exception as err:
             raise PluginError(f"{self.algorithm} raised {type(err).__name__}: {err} "
                               f"(frame {self._f}, t = {self._t_s():.2f} s)") from err  # fmt: skip
@@ -223,11 +224,12 @@ class Stepper:
         a, x, f = self._in, self._x, self._f
         k0 = f * a.spf
         record_frame(a.frames[f], mode, r_cmd, psi_cmd, n_seen, f, a.perception, a.tracker,
-                     a.guidance[3])  # fmt: skip
+                     a.guidance.safety_margin_m)  # fmt: skip
         self._seen = None
         self._flown = (k0, k0 + 1)
-        if ends_at_goal(a.stop, mode, f, k0, x, velocity_ned(x), a.guidance[2], a.centres,
-                        a.velocities, a.states, a.wrenches, a.velocities_ned):  # fmt: skip
+        if ends_at_goal(a.stop, mode, f, k0, x, velocity_ned(x), a.guidance.goal_ned_m,
+                        a.centres, a.velocities, a.states, a.wrenches,
+                        a.velocities_ned):  # fmt: skip
             self._end = (RUN_GOAL_REACHED, k0 + 1)
             return
         self._x, ok = advance(x, f, k0, a.spf, a.dt, r_cmd, psi_cmd, a.vehicle, a.nominal,

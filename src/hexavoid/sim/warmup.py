@@ -99,24 +99,26 @@ def compile_part(part: str) -> None:
     a = loop_inputs(sc, world)
     x, centre = a.x, np.zeros(3)
     if part == "perception":  # observe and measure_clusters compile with the loop
-        pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work[0], a.visible[0])
-        farthest_pair_in(pts, a.work[1])
-        n = clusters_into(pts, a.perception.tol_m, a.perception.min_points, a.work[2])
-        join_same_spheres(pts, a.work[2], n, a.perception.same_sphere_m, a.work[3])
+        w = a.work
+        pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, w, a.visible[0])
+        farthest_pair_in(pts, w.farthest_pair)
+        n = clusters_into(pts, a.perception.tol_m, a.perception.min_points, w.clusters)
+        join_same_spheres(pts, w.clusters, n, a.perception.same_sphere_m, w.union)
     elif part == "frame":
         frame_step(0, x, velocity_ned(x), 0.0, a.perception, a.tracker, a.guidance)
     elif part == "decision":
         tr, spheres = a.tracker, a.perception.spheres[0]
         tracker_step(spheres, 0, tr.tracks, tr.filt, tr.params)
-        algorithm, opts, goal, d_sm, hold_s, memory = a.guidance
+        g = a.guidance
         # guidance_over with the loop's argument types, through the one-track entry
-        guidance_step(algorithm, 0.0, x[0:3], velocity_ned(x), tr.tracks.x[0], True, 1.0, True,
-                      centre, 1.0, d_sm, hold_s, opts, goal, memory)  # fmt: skip
+        guidance_step(g.algorithm, 0.0, x[0:3], velocity_ned(x), tr.tracks.x[0], True, 1.0,
+                      True, centre, 1.0, g.safety_margin_m, g.hold_s, g.opts, g.goal_ned_m,
+                      g.memory)  # fmt: skip
     else:
-        veh, ctl, B, B_pinv = a.vehicle
+        v = a.vehicle
         steps = slice(0, a.spf)
-        fly(x, centre, 0.0, ctl, veh, B, B_pinv, a.dt, a.states[steps], a.wrenches[steps],
-            a.velocities_ned[steps])  # fmt: skip
+        fly(x, centre, 0.0, v.controller, v.vehicle, v.B, v.B_pinv, a.dt, a.states[steps],
+            a.wrenches[steps], a.velocities_ned[steps])  # fmt: skip
         result_of(sc, world, a, a.spf, ExitStatus.TIME_LIMIT)  # compiles the summary's kernels
 
 
