@@ -7,9 +7,10 @@ Each frame, :func:`tracker_step` takes the measured spheres of the frame's clust
    track is ready (``track_ready``: its filter's transient, ``delay_steps`` frames, is over);
    before that its reference is the centre last measured for it (Table 1's filter starts at
    ``x0`` = 0, far from the obstacle, and needs those frames to converge);
-2. **gates**: cluster j gates to track k when ``|c_j - reference_k| <= gate_m + r_k``, with
-   ``r_k`` the track's running maximum radius (a partly seen sphere's measured centre lies up
-   to about its radius from the true one); Euclidean, since Table 1's R (1e-8 m^2) would make
+2. **gates**: cluster j gates to track k when ``|c_j - reference_k| <= gate_m (1 + u_k) +
+   r_k``, with ``u_k`` the frames it has gone unseen in a row (each adds ``gate_m`` of
+   unmodelled motion) and ``r_k`` the track's running maximum radius (a partly seen
+   sphere's measured centre lies up to about its radius from the true one); Euclidean, since Table 1's R (1e-8 m^2) would make
    a Mahalanobis gate far narrower than a cap's bias;
 3. **merges**: a cluster to which two or more live tracks gate, each with ``r_j >
    merge_ratio * r_k``, is two obstacles seen as one: it feeds no track (each of them
@@ -34,11 +35,11 @@ Each frame, :func:`tracker_step` takes the measured spheres of the frame's clust
 one cluster, that cluster feeds it whether or not it gates, and the only live track is never
 deleted (it coasts on eq 22 as long as it stays alone). With one obstacle the tracker is then
 exactly the paper's single track (Section 4: started at the first detection, fed every
-return, never ended), which the one-obstacle goldens hold bit for bit. A filter started at
-its first measurement (``init_at_first``: ``robust``'s) predicts well enough to gate, so its
-lone track takes an ungated cluster only while fresh (unseen at most ``coast_frames``
-frames); a stale one must gate. Else a lone track coasting behind the UAV took the next
-obstacle's first cluster, and its estimate read the jump as speed.
+return, never ended), which the one-obstacle goldens hold bit for bit. That is the rule of
+Table 1's filter, started at its prior (x0 = 0, P0 = 0), whose prediction cannot gate. A
+filter started at its first measurement (``init_at_first``: ``robust``'s) predicts well enough
+to gate, so its lone track must gate like any other: else, among several obstacles, a lone
+track took the next obstacle's first cluster and its estimate read the jump as speed.
 """
 
 from __future__ import annotations
@@ -157,7 +158,10 @@ def _distance(a: np.ndarray, k: int, meas: np.ndarray, j: int) -> float:
 
 @njit
 def _gates(t: Tracks, k: int, meas: np.ndarray, j: int, gate_m: float) -> bool:
-    return _distance(t.predicted, k, meas, j) <= gate_m + t.meta[k, M_RADIUS]
+    """Cluster j lies within track k's gate: ``gate_m`` of unmodelled motion for each frame
+    since it was last seen, beyond its running max radius (module doc, 2)."""
+    reach = gate_m * (1 + t.info[k, T_MISSES]) + t.meta[k, M_RADIUS]
+    return _distance(t.predicted, k, meas, j) <= reach
 
 
 @njit
@@ -189,10 +193,10 @@ def _mark_merged(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, ratio:
 
 @njit
 def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: bool,
-            coast: int, init_first: bool) -> None:  # fmt: skip
+            init_first: bool) -> None:  # fmt: skip
     """Global nearest neighbour of the live tracks and the clusters not merged: ``assoc``;
-    with ``keep_last``, a lone track seen within ``coast`` frames takes a lone cluster, gated
-    or not (module doc)."""
+    with ``keep_last``, a lone track of a filter started at its prior takes a lone cluster,
+    gated or not (module doc)."""
     cost, rows, row_col, cols, aw = t.work[0], t.work[1], t.work[2], t.work[3], t.work[4]
     nr = nc = 0
     for k in range(t.info.shape[0]):
@@ -204,13 +208,7 @@ def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: 
         if not t.merged[j]:
             cols[nc] = j
             nc += 1
-    if (
-        keep_last
-        and nr == 1
-        and nc == 1
-        and n_meas == 1
-        and (not init_first or t.info[rows[0], T_MISSES] <= coast)
-    ):
+    if keep_last and not init_first and nr == 1 and nc == 1 and n_meas == 1:
         t.assoc[cols[0]] = rows[0]
         return
     for r in range(nr):
@@ -263,7 +261,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
         return  # nothing seen, nothing tracked: nothing changes
     _predict(t, F, Q, delay)
     _mark_merged(t, meas, n_meas, gate_m, ratio)
-    _assign(t, meas, n_meas, gate_m, keep_last, coast, init_first)
+    _assign(t, meas, n_meas, gate_m, keep_last, init_first)
     n_live = _n_live(t)
     lone = keep_last and n_live == 1
     born = t.work[3]  # the clusters that start a track, judged before any update
