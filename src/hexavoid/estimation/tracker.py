@@ -10,8 +10,9 @@ Each frame, :func:`tracker_step` takes the measured spheres of the frame's clust
 2. **gates**: cluster j gates to track k when ``|c_j - reference_k| <= gate_m (1 + u_k) +
    r_k``, with ``u_k`` the frames it has gone unseen in a row (each adds ``gate_m`` of
    unmodelled motion) and ``r_k`` the track's running maximum radius (a partly seen
-   sphere's measured centre lies up to about its radius from the true one); Euclidean, since Table 1's R (1e-8 m^2) would make
-   a Mahalanobis gate far narrower than a cap's bias;
+   sphere's measured centre lies up to about its radius from the true one); Euclidean,
+   since Table 1's R (1e-8 m^2) would make a Mahalanobis gate far narrower than a cap's
+   bias;
 3. **merges**: a cluster to which two or more live tracks gate, each with ``r_j >
    merge_ratio * r_k``, is two obstacles seen as one: it feeds no track (each of them
    coasts) and starts none;
