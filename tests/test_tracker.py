@@ -22,6 +22,7 @@ from hexavoid.estimation.tracker import (
     tracker_filter,
     tracker_step,
 )
+from hexavoid.guidance.robust_params import RobustParams, robust_estimator
 from hexavoid.params import EstimatorParams, LidarParams
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR, farthest_pair_work
 from hexavoid.perception.cluster_spheres import measure_clusters
@@ -186,3 +187,24 @@ def test_deleted_slots_are_reused_and_ids_increase() -> None:
     assert (tracks.info[:, T_STATUS] == DELETED).all()
     tracker_step(meas[2:], 1, tracks, filt, params)
     assert tracks.info[0, T_ID] == 2 and tracks.assoc[0] == 0
+
+
+@pytest.mark.parametrize(("unseen", "offset_m", "taken"),
+                         [(3, 4.2, True), (3, 4.8, False), (30, 6.2, True), (30, 6.8, False)])
+def test_a_lone_track_started_at_its_first_centre_gates(unseen: int, offset_m: float,
+                                                        taken: bool) -> None:  # fmt: skip
+    """robust's filter (started at its first centre) gates even alone: after ``unseen`` frames
+    its gate is gate_m (1 + min(unseen, coast_frames)) + r = 1 (1 + 3) + 0.5 = 4.5 m, or at
+    most 1 (1 + 5) + 0.5 = 6.5 m however long it coasts; a cluster farther from its
+    prediction starts a track of its own (the lone track is kept: never deleted)."""
+    filt = tracker_filter(robust_estimator(RobustParams()), PERIOD_S, False)
+    tracks, params = new_tracks(8, 16, filt), pack_tracker(TrackerParams())
+    still = np.array([[10.0, 0.0, 0.0, 0.5]])
+    for _ in range(3):  # an obstacle at rest: confirmed, its velocity estimate ~0
+        tracker_step(still, 1, tracks, filt, params)
+    for _ in range(unseen):
+        tracker_step(still, 0, tracks, filt, params)
+    assert tracks.info[0, T_STATUS] == CONFIRMED
+    tracker_step(still + [offset_m, 0.0, 0.0, 0.0], 1, tracks, filt, params)
+    assert (tracks.assoc[0] == 0) == taken
+    assert (tracks.info[1, T_STATUS] == DELETED) == taken  # else a new, tentative track

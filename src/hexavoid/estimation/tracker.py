@@ -8,11 +8,11 @@ Each frame, :func:`tracker_step` takes the measured spheres of the frame's clust
    before that its reference is the centre last measured for it (Table 1's filter starts at
    ``x0`` = 0, far from the obstacle, and needs those frames to converge);
 2. **gates**: cluster j gates to track k when ``|c_j - reference_k| <= gate_m (1 + u_k) +
-   r_k``, with ``u_k`` the frames it has gone unseen in a row (each adds ``gate_m`` of
-   unmodelled motion) and ``r_k`` the track's running maximum radius (a partly seen
-   sphere's measured centre lies up to about its radius from the true one); Euclidean,
-   since Table 1's R (1e-8 m^2) would make a Mahalanobis gate far narrower than a cap's
-   bias;
+   r_k``, with ``u_k`` the frames it has gone unseen in a row, at most ``coast_frames``
+   (each adds ``gate_m`` of unmodelled motion) and ``r_k`` the track's running maximum
+   radius (a partly seen sphere's measured centre lies up to about its radius from the true
+   one); Euclidean, since Table 1's R (1e-8 m^2) would make a Mahalanobis gate far narrower
+   than a cap's bias;
 3. **merges**: a cluster to which two or more live tracks gate, each with ``r_j >
    merge_ratio * r_k``, is two obstacles seen as one: it feeds no track (each of them
    coasts) and starts none;
@@ -158,10 +158,11 @@ def _distance(a: np.ndarray, k: int, meas: np.ndarray, j: int) -> float:
 
 
 @njit
-def _gates(t: Tracks, k: int, meas: np.ndarray, j: int, gate_m: float) -> bool:
+def _gates(t: Tracks, k: int, meas: np.ndarray, j: int, gate_m: float, coast: int) -> bool:
     """Cluster j lies within track k's gate: ``gate_m`` of unmodelled motion for each frame
-    since it was last seen, beyond its running max radius (module doc, 2)."""
-    reach = gate_m * (1 + t.info[k, T_MISSES]) + t.meta[k, M_RADIUS]
+    since it was last seen (at most ``coast`` + 1 of them), beyond its running max radius
+    (module doc, 2)."""
+    reach = gate_m * (1 + min(t.info[k, T_MISSES], coast)) + t.meta[k, M_RADIUS]
     return _distance(t.predicted, k, meas, j) <= reach
 
 
@@ -182,19 +183,20 @@ def _predict(t: Tracks, F: np.ndarray, Q: np.ndarray, delay: int) -> None:
 
 
 @njit
-def _mark_merged(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, ratio: float) -> None:
+def _mark_merged(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, ratio: float,
+                 coast: int) -> None:  # fmt: skip
     for j in range(n_meas):
         count = 0
         for k in range(t.info.shape[0]):
-            if (t.info[k, T_STATUS] != DELETED and _gates(t, k, meas, j, gate_m)
+            if (t.info[k, T_STATUS] != DELETED and _gates(t, k, meas, j, gate_m, coast)
                     and meas[j, 3] > ratio * t.meta[k, M_RADIUS]):  # fmt: skip
                 count += 1
         t.merged[j] = count >= 2
 
 
 @njit
-def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: bool,
-            init_first: bool) -> None:  # fmt: skip
+def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, coast: int,
+            keep_last: bool, init_first: bool) -> None:  # fmt: skip
     """Global nearest neighbour of the live tracks and the clusters not merged: ``assoc``;
     with ``keep_last``, a lone track of a filter started at its prior takes a lone cluster,
     gated or not (module doc)."""
@@ -215,7 +217,7 @@ def _assign(t: Tracks, meas: np.ndarray, n_meas: int, gate_m: float, keep_last: 
     for r in range(nr):
         for c in range(nc):
             k, j = rows[r], cols[c]
-            gated = _gates(t, k, meas, j, gate_m)
+            gated = _gates(t, k, meas, j, gate_m, coast)
             cost[r, c] = _distance(t.predicted, k, meas, j) if gated else OUT_OF_GATE
     assign_min_cost(cost, nr, nc, row_col, aw)
     for r in range(nr):
@@ -261,8 +263,8 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
     if n_meas == 0 and _n_live(t) == 0:
         return  # nothing seen, nothing tracked: nothing changes
     _predict(t, F, Q, delay)
-    _mark_merged(t, meas, n_meas, gate_m, ratio)
-    _assign(t, meas, n_meas, gate_m, keep_last, init_first)
+    _mark_merged(t, meas, n_meas, gate_m, ratio, coast)
+    _assign(t, meas, n_meas, gate_m, coast, keep_last, init_first)
     n_live = _n_live(t)
     lone = keep_last and n_live == 1
     born = t.work[3]  # the clusters that start a track, judged before any update
@@ -271,7 +273,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
         if t.assoc[j] < 0 and not t.merged[j]:
             alone = True
             for k in range(t.info.shape[0]):
-                if t.info[k, T_STATUS] != DELETED and _gates(t, k, meas, j, gate_m):
+                if t.info[k, T_STATUS] != DELETED and _gates(t, k, meas, j, gate_m, coast):
                     alone = False
             if alone:
                 born[n_born] = j
