@@ -71,3 +71,27 @@ def test_a_patch_off_the_sphere_is_not_joined(offset_m: float) -> None:
     back = P[:, 0] > 4.0
     P[back, 0] += offset_m
     assert clustered(P)[:2] == (2, 2)
+
+
+@pytest.mark.parametrize(("off_m", "joined"), [(0.0, True), (0.05, False)])
+def test_a_cluster_too_small_to_fit_joins_only_the_sphere_the_other_shows(
+        off_m: float, joined: bool) -> None:  # fmt: skip
+    """Three returns on the back of a pierced sphere, too few to fit a sphere of their own,
+    join its front patch when they lie on the front patch's own sphere. Moved 5 cm off it,
+    a sphere still passes within 1 cm of both (measured: 1.3 mm; the small front patch shows
+    little curvature), but its radius is 2.9 cm from the front patch's own: not joined."""
+    centre = np.array([4.0, 0.0, 0.0])
+    P = cloud((tuple(centre), 2.0))
+    front, back = P[P[:, 0] < 4.0], P[P[:, 0] > 4.0]
+    back = back[np.argsort(np.linalg.norm(back - back[0], axis=1))[:3]]  # three neighbours
+    moved = centre + (back - centre) * (1.0 + off_m / 2.0)
+    assert clustered(np.concatenate([front, moved]))[:2] == (2, 1 if joined else 2)
+
+
+def test_two_clusters_too_small_to_fit_are_not_joined() -> None:
+    """Three returns on each of two spheres 0.3 m apart (neither fits a sphere of its own)."""
+    a = cloud(((4.0, -0.8, 0.0), 0.5))
+    b = cloud(((4.0, 0.8, 0.0), 0.5))
+    a = a[np.argsort(np.linalg.norm(a - a[0], axis=1))[:3]]
+    b = b[np.argsort(np.linalg.norm(b - b[0], axis=1))[:3]]
+    assert clustered(np.concatenate([a, b]))[:2] == (2, 2)

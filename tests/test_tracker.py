@@ -189,8 +189,10 @@ def test_deleted_slots_are_reused_and_ids_increase() -> None:
     assert tracks.info[0, T_ID] == 2 and tracks.assoc[0] == 0
 
 
-@pytest.mark.parametrize(("unseen", "offset_m", "taken"),
-                         [(3, 4.2, True), (3, 4.8, False), (30, 6.2, True), (30, 6.8, False)])
+@pytest.mark.parametrize(
+    ("unseen", "offset_m", "taken"),
+    [(3, 4.2, True), (3, 4.8, False), (30, 6.2, True), (30, 6.8, False)],
+)
 def test_a_lone_track_started_at_its_first_centre_gates(unseen: int, offset_m: float,
                                                         taken: bool) -> None:  # fmt: skip
     """robust's filter (started at its first centre) gates even alone: after ``unseen`` frames

@@ -1,8 +1,6 @@
 """Clusters and the multi-target tracker in the frame loop (issue 16, parts 2-4): several
-obstacles through ``simulate``, and one obstacle's sphere never split into clusters.
-
-Scenario files accept one obstacle until the branch that lifts that limit lands; these tests
-give a validated scenario its obstacles by ``model_copy`` (no validation of the list)."""
+obstacles through ``simulate``, and one obstacle's sphere never split into clusters. The
+scenarios get their obstacles by ``model_copy`` of a validated one."""
 
 from __future__ import annotations
 
@@ -15,6 +13,7 @@ from hexavoid.sim.frame import TL_CLUSTER, TL_EST, TL_FRAME, TL_ID, TL_STATUS
 from hexavoid.sim.inputs import build_world, loop_inputs
 from hexavoid.sim.loop import fly_frames, simulate
 from hexavoid.sim.scenario import ObstacleConfig, Scenario, load_scenario
+from hexavoid.sim.trace import FRAME_N_VISIBLE
 from hexavoid.world.obstacles import Obstacle
 
 
@@ -101,8 +100,8 @@ def test_one_sphere_is_one_cluster_every_frame(name: str, algorithm: str) -> Non
     inputs = loop_inputs(sc, build_world(sc))
     _, k_end = fly_frames(inputs)
     n_frames = -(-k_end // inputs.spf)
-    seen = inputs.frames[:n_frames, 18] > 0
+    seen = inputs.frames[:n_frames, FRAME_N_VISIBLE] > 0
     n = inputs.perception.n_spheres[:n_frames]
     assert seen.any() and (n[seen] == 1).all() and (n[~seen] == 0).all()
     points = inputs.perception.spheres[:n_frames, 0, 4]
-    assert np.array_equal(points[seen], inputs.frames[:n_frames, 18][seen])  # no noise
+    assert np.array_equal(points[seen], inputs.frames[:n_frames, FRAME_N_VISIBLE][seen])

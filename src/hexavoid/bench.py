@@ -30,12 +30,10 @@ from hexavoid.params import ControllerParams, EstimatorParams, LidarParams, Vehi
 from hexavoid.perception.bounding import ENCLOSE_FARTHEST_PAIR
 from hexavoid.perception.params import PerceptionParams
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
-from hexavoid.sim.frame import frame_step, observe
+from hexavoid.sim.frame import frame_step, perceive, sense
 from hexavoid.sim.inputs import frame_work, guidance_state, perception_state, tracker_state
 from hexavoid.sim.loop import simulate
 from hexavoid.sim.scenario import load_scenario
-from hexavoid.sim.stages import SightedFrames
-from hexavoid.sim.trace import FRAME_COLUMNS
 from hexavoid.sim.warmup import warm_up
 from hexavoid.vehicle.dynamics import N_STATE, pack_vehicle, rk4_step, velocity_ned
 from hexavoid.world.obstacles import sphere_surface_points
@@ -89,10 +87,10 @@ def closed_loop(
 
 
 def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
-    """Wall times (frames, 2) of the sensing and of the perception + filter + guidance of each
-    of ``frames`` LiDAR frames (:func:`~hexavoid.sim.frame.observe`: sensing, clusters and
-    their spheres, then :func:`~hexavoid.sim.frame.frame_step`, as the loop runs them) on a
-    cloud of ``n_points`` (see :data:`FRAME_CLOUD`)."""
+    """Wall times (frames, 2) of the sensing (:func:`~hexavoid.sim.frame.sense`) and of the
+    perception + tracker + guidance (:func:`~hexavoid.sim.frame.perceive`: clusters and their
+    spheres, then :func:`~hexavoid.sim.frame.frame_step`), as the loop runs them, for each
+    of ``frames`` LiDAR frames on a cloud of ``n_points`` (see :data:`FRAME_CLOUD`)."""
     surface = xyz_rows(sphere_surface_points(1.0, float(np.sqrt(4.0 * np.pi / n_points))))
     lp, gp = LidarParams(), GuidanceParams()
     lid = pack_lidar(lp)
@@ -107,14 +105,13 @@ def _frame_times_s(n_points: int, frames: int) -> np.ndarray:
     guidance = guidance_state(gp, np.zeros(3), 0.0)
     radii = np.array([1.0])
     work = frame_work((surface,))
-    visible = np.empty((frames, 1))
-    sighted = SightedFrames(np.empty((0, N_STATE)), np.empty((0, FRAME_COLUMNS)), visible[:0], 0)
+    counts = np.empty(1)
     out = np.empty((frames, 2))
     for f in range(frames):
         t0 = time.perf_counter()
-        observe(x, f, 0, sighted, (surface,), centres, radii, lid, ENCLOSE_FARTHEST_PAIR,
-                perception, work, visible)  # fmt: skip
+        pts = sense(x, f, (surface,), centres, radii, lid, work, counts)
         t1 = time.perf_counter()
+        perceive(pts, f, ENCLOSE_FARTHEST_PAIR, perception, work)
         frame_step(f, x, v_ned, f * lp.period_s, perception, tracker, guidance)
         out[f] = t1 - t0, time.perf_counter() - t1
     return out

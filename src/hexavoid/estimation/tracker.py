@@ -107,7 +107,10 @@ class Tracks(NamedTuple):
     last: np.ndarray  # (K, 3) the centre last measured for each track [m, NED]
     assoc: np.ndarray  # output (C,) int64: the slot a cluster fed or started, else -1
     merged: np.ndarray  # output (C,) bool: the cluster was judged two obstacles as one
-    work: tuple  # the costs (K, C), rows' slots, columns' clusters, assignment, filter copy
+    # scratch: the costs (K, C); the rows' slots, then each slot's cluster (K,); each row's
+    # column (K,); the columns' clusters, then those born (C,); the assignment's work; a
+    # filter's copy, x (9,) and P (9, 9)
+    work: tuple
 
 
 def new_tracks(capacity: int, max_clusters: int, filt: TrackFilter | None = None) -> Tracks:

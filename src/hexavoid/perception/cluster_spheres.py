@@ -1,8 +1,8 @@
 """One measured sphere per cluster of a frame (issue 16), by the algorithm's own model.
 
 Each cluster of :func:`~hexavoid.perception.clusters.clusters_into` is measured as the
-single-obstacle frame measures its cloud (the same choice as ``sim/frame.perceive``, which
-perception may not import): eqs 17-18's bounding sphere for ``proposed`` and ``baseline``
+one-cloud frame measured its cloud before clustering: eqs 17-18's bounding sphere for
+``proposed`` and ``baseline``
 (``ENCLOSE_FARTHEST_PAIR`` or ``ENCLOSE_ALL``), the least-squares sphere for ``robust``
 (``ENCLOSE_SPHERE_FIT``).
 """

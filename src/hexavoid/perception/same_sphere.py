@@ -8,13 +8,16 @@ fitted to both together (:func:`~hexavoid.perception.sphere_fit.fit_sphere`) pas
 ``tol_m`` of every one of their points. Two different spheres' points do not (unless the
 spheres coincide), and neither do a sphere's and a plane's.
 
-A cheap test first: when each of the two clusters fits a sphere of its own, the two spheres'
-centres and radii must agree within ``tol_m``; clusters too small or flat to fit (fewer than 4
-points) go straight to the joint fit. Clusters are visited in order; a cluster joins the first
-earlier group it lies on a sphere with, and a group is tested as a whole. Afterwards the
-clusters are numbered again by their first point, and each one's points listed in ascending
-order, as ``clusters_into`` leaves them: a sphere whose two patches are joined is the one cloud
-of before, point for point.
+At least one of the two clusters must fit a sphere of its own, and the joint sphere must
+agree (centre and radius within ``tol_m``) with each one that does: a cluster too small or
+flat to fit (fewer than 4 points, or a sliver) may join a sphere another cluster shows, but
+two such clusters are no evidence of one sphere, since with so little curvature seen a sphere
+can pass within ``tol_m`` of almost any two patches. Clusters are visited in order; a cluster
+joins the first earlier group it lies on a sphere with (the group's own sphere: its first
+cluster's), and a group is tested as a whole. Afterwards the clusters are numbered again by
+their first point, and each one's points listed in ascending order, as ``clusters_into``
+leaves them: a sphere whose two patches are joined is the one cloud of before, point for
+point.
 """
 
 from __future__ import annotations
@@ -41,9 +44,24 @@ def _within(Q: np.ndarray, cx: float, cy: float, cz: float, rho: float, tol_m: f
 
 
 @njit
-def _on_one_sphere(Q: np.ndarray, tol_m: float) -> bool:
+def _agree(a: np.ndarray, b: np.ndarray, tol_m: float) -> bool:
+    """Two spheres ``[ok, cx, cy, cz, rho]`` have centres and radii within ``tol_m``."""
+    d = math.sqrt((a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2 + (a[3] - b[3]) ** 2)
+    return d <= tol_m and abs(a[4] - b[4]) <= tol_m
+
+
+@njit
+def _on_one_sphere(Q: np.ndarray, own_a: np.ndarray, own_b: np.ndarray, tol_m: float) -> bool:
+    """The sphere fitted to ``Q`` passes within ``tol_m`` of each of its points and agrees
+    with each of the two clusters' own spheres that could be fitted."""
     ok, cx, cy, cz, rho = fit_sphere(Q)
-    return ok and _within(Q, cx, cy, cz, rho, tol_m)
+    if not ok:
+        return False
+    joint = np.array([1.0, cx, cy, cz, rho])
+    for own in (own_a, own_b):
+        if own[0] and not _agree(joint, own, tol_m):
+            return False
+    return _within(Q, cx, cy, cz, rho, tol_m)
 
 
 @njit
@@ -111,12 +129,11 @@ def join_same_spheres(P: np.ndarray, w: ClusterWork, n_clusters: int, tol_m: flo
         for c in range(g + 1, n_clusters):
             if group[c] != c:
                 continue
-            if own[g, 0] and own[c, 0]:  # both fit: their spheres must agree first
-                d = math.sqrt((own[g, 1] - own[c, 1]) ** 2 + (own[g, 2] - own[c, 2]) ** 2
-                              + (own[g, 3] - own[c, 3]) ** 2)  # fmt: skip
-                if d > tol_m or abs(own[g, 4] - own[c, 4]) > tol_m:
-                    continue
-            if _on_one_sphere(union[: _gather(w, group, g, c, union)], tol_m):
+            if not (own[g, 0] or own[c, 0]):
+                continue  # neither fits a sphere of its own: no evidence of one sphere
+            if own[g, 0] and own[c, 0] and not _agree(own[g], own[c], tol_m):
+                continue  # their own spheres differ
+            if _on_one_sphere(union[: _gather(w, group, g, c, union)], own[g], own[c], tol_m):
                 group[c] = g
                 joined = True
     if not joined:

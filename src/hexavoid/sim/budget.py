@@ -4,8 +4,9 @@ bytes it allocates, against the documented limits (README, "Bad input").
 A scenario beyond a limit is refused when it is validated, with a message that names the field
 and the estimate; a campaign is costed the same way from its distributions' upper bounds.
 
-The bytes are ``BYTES_PER_STEP`` per controller step, ``BYTES_PER_FRAME`` per LiDAR frame and
-``BYTES_PER_POINT`` per surface point, each what the code allocates for it (below). Checked by
+The bytes are ``BYTES_PER_STEP`` per controller step, ``BYTES_PER_FRAME`` per LiDAR frame (and
+``BYTES_PER_CLUSTER_FRAME`` and ``BYTES_PER_TRACK_FRAME`` per cluster measured and track slot)
+and ``BYTES_PER_POINT`` per surface point, each what the code allocates for it (below). Checked by
 measuring ``hexavoid run sim2 --no-plots`` (``guidance.stop_rule=duration``, so that every step
 is flown) in a fresh process, with ``tracemalloc`` (numpy's arrays) and ``ru_maxrss``: per step
 577 B (tracemalloc) and 572 B (maxrss) from 2e5 to 2e6 steps; per frame 168 B and 218 B
@@ -32,6 +33,8 @@ __all__ = [
     "BYTES_PER_OBSTACLE_FRAME",
     "BYTES_PER_STEP",
     "BYTES_PER_FRAME",
+    "BYTES_PER_CLUSTER_FRAME",
+    "BYTES_PER_TRACK_FRAME",
     "BYTES_PER_POINT",
     "run_bytes",
     "check_scenario",
@@ -57,10 +60,12 @@ MAX_OBSTACLES = 64
 # the columns' temporaries
 BYTES_PER_STEP = 600
 # the frames' 20 columns 160 (sim.trace.FRAME_COLUMNS), the obstacles' centres and
-# velocities 48 (sim.inputs.build_world), the clusters' spheres 648 (16 of 5 columns and
-# their count: sim.inputs.perception_state), the track log 1536 (8 slots of 24 columns:
-# sim.inputs.tracker_state), and their temporaries
-BYTES_PER_FRAME = 2450
+# velocities 48 (sim.inputs.build_world), the clusters' count 8, and their temporaries
+BYTES_PER_FRAME = 250
+# each cluster a frame may measure: its sphere's 5 columns (sim.inputs.perception_state)
+BYTES_PER_CLUSTER_FRAME = 40
+# each track slot: its row of the track log's 24 columns (sim.inputs.tracker_state)
+BYTES_PER_TRACK_FRAME = 192
 # the lattice 24 (cached), the obstacle's copy 24 and its x, y, z rows 24
 # (world.obstacles, sim.inputs.build_world), the LiDAR's buffer 25 (sim.inputs.frame_work),
 # the farthest pair's 48 a point and 76 a cell at 2 points a cell
@@ -72,11 +77,13 @@ BYTES_PER_POINT = 445
 BYTES_PER_OBSTACLE_FRAME = 56
 
 
-def run_bytes(steps: int, frames: int, points: float, obstacles: int = 1) -> float:
+def run_bytes(steps: int, frames: int, points: float, obstacles: int = 1,
+              clusters: int = 16, tracks: int = 8) -> float:  # fmt: skip
     """Bytes a run of ``steps`` controller steps, ``frames`` LiDAR frames, ``obstacles``
-    obstacles and ``points`` surface points in all allocates (the interpreter and its imports
-    aside)."""
-    per_frame = BYTES_PER_FRAME + BYTES_PER_OBSTACLE_FRAME * max(0, obstacles - 1)
+    obstacles, ``points`` surface points in all, ``clusters`` measured a frame at most and
+    ``tracks`` track slots allocates (the interpreter and its imports aside)."""
+    per_frame = (BYTES_PER_FRAME + BYTES_PER_OBSTACLE_FRAME * max(0, obstacles - 1)
+                 + BYTES_PER_CLUSTER_FRAME * clusters + BYTES_PER_TRACK_FRAME * tracks)  # fmt: skip
     return float(BYTES_PER_STEP * steps + per_frame * frames) + BYTES_PER_POINT * points
 
 
@@ -123,7 +130,8 @@ def _check(sc: Scenario, obstacles: list[tuple[str, str, float]], prefix: str,
         raise ValueError(f"{field}: {what} gives {_count(most)} surface points, and the "
                          f"{len(obstacles)} obstacles {_count(points)} in all (limit "
                          f"{MAX_SURFACE_POINTS}); {remedy}")  # fmt: skip
-    need = run_bytes(steps, frames, points, len(obstacles))
+    need = run_bytes(steps, frames, points, len(obstacles), sc.perception.max_clusters,
+                     sc.tracker.capacity)  # fmt: skip
     if need > MAX_RUN_BYTES:
         they = f"they need about {need / 2**30:.1f} GiB (limit {MAX_RUN_BYTES // 2**30} GiB)"
         if need - BYTES_PER_POINT * points >= BYTES_PER_POINT * points:

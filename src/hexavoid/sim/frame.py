@@ -24,12 +24,10 @@ from hexavoid.estimation.tracker import (
     tracker_step,
 )
 from hexavoid.guidance.command import AVOID, GOAL, guidance_over, yaw_command
-from hexavoid.jit import copy_into, fill_nan, njit, njit_inline
-from hexavoid.perception.bounding import bounding_sphere
+from hexavoid.jit import copy_into, fill_nan, njit
 from hexavoid.perception.cluster_spheres import measure_clusters
 from hexavoid.perception.clusters import clusters_into
 from hexavoid.perception.same_sphere import join_same_spheres
-from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT, sphere_fit
 from hexavoid.sensing.lidar import could_see_sphere, visible_points_into
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.stages import (
@@ -81,19 +79,24 @@ def sense(x: np.ndarray, f: int, surfaces: tuple, centres: np.ndarray, radii: np
     return points[:total]
 
 
-@njit_inline
-def perceive(pts: np.ndarray, enclose: int, fp_work: tuple) -> tuple[bool, np.ndarray, float]:
-    """Whether the LiDAR returned any of the points ``pts`` (n, 3), and their bounding
-    sphere's centre [m, NED] and radius [m] (zeros when none), or with ``ENCLOSE_SPHERE_FIT``
-    the fitted sphere's (``robust``). ``fp_work`` is :func:`farthest_pair_work` of enough
-    points."""
-    if pts.shape[0] == 0:
-        return False, np.zeros(3), 0.0
-    if enclose == ENCLOSE_SPHERE_FIT:
-        centre, radius = sphere_fit(pts, fp_work)
-    else:
-        centre, radius = bounding_sphere(pts, enclose, fp_work)
-    return True, centre, radius
+@njit
+def perceive(pts: np.ndarray, f: int, enclose: int, perception: Perception,
+             work: FrameWork) -> int:  # fmt: skip
+    """Split the frame's points ``pts`` (n, 3) into objects and measure each: clusters
+    (:func:`~hexavoid.perception.clusters.clusters_into`), those on one sphere joined
+    (:func:`~hexavoid.perception.same_sphere.join_same_spheres`), one sphere a cluster by the
+    model ``enclose`` (:func:`~hexavoid.perception.cluster_spheres.measure_clusters`), into
+    row ``f`` of ``perception``: ``[cx, cy, cz, r, points]`` and their number, returned."""
+    n = 0
+    if pts.shape[0] > 0:
+        cw = work.clusters
+        n = clusters_into(pts, perception.tol_m, perception.min_points, cw)
+        n = join_same_spheres(pts, cw, n, perception.same_sphere_m, work.union)
+        n = measure_clusters(cw, n, enclose, work.farthest_pair, perception.spheres[f])
+        for c in range(n):
+            perception.spheres[f, c, S_POINTS] = cw.starts[c + 1] - cw.starts[c]
+    perception.n_spheres[f] = n
+    return n
 
 
 @njit
@@ -124,14 +127,11 @@ def observe(
     perception: Perception, work: FrameWork, visible: np.ndarray,
 ) -> int:  # fmt: skip
     """What the LiDAR saw in frame ``f`` (first step ``k0``) from state ``x``: returns the
-    number of points and writes row ``f`` of ``perception`` (a
-    :class:`~hexavoid.sim.stages.Perception`): the clusters' spheres ``[cx, cy, cz, r,
-    points]`` (:func:`~hexavoid.perception.clusters.clusters_into`, then
-    :func:`~hexavoid.perception.same_sphere.join_same_spheres`, then
-    :func:`~hexavoid.perception.cluster_spheres.measure_clusters` by the model ``enclose``)
-    and their number, and row ``f`` of ``visible`` (frames, obstacles): each obstacle's count
-    of returned points. All of it is copied from ``sighted`` (its spheres:
-    ``perception.sighted``) when it started the frame in the same state."""
+    number of points, writes row ``f`` of ``perception`` (a
+    :class:`~hexavoid.sim.stages.Perception`: the objects' spheres, :func:`perceive`) and
+    row ``f`` of ``visible`` (frames, obstacles): each obstacle's count of returned points.
+    All of it is copied from ``sighted`` (its spheres: ``perception.sighted``) when it
+    started the frame in the same state."""
     spheres, n_spheres, seen = perception.spheres, perception.n_spheres, perception.sighted
     if _seen_before(sighted, f, k0, x):
         copy_into(visible[f], sighted.visible[f])
@@ -141,15 +141,7 @@ def observe(
         n_spheres[f] = n
         return int(sighted.frames[f, FRAME_N_VISIBLE])
     pts = sense(x, f, surfaces, centres, radii, lid, work, visible[f])
-    n = 0
-    if pts.shape[0] > 0:
-        cw = work.clusters
-        n = clusters_into(pts, perception.tol_m, perception.min_points, cw)
-        n = join_same_spheres(pts, cw, n, perception.same_sphere_m, work.union)
-        n = measure_clusters(cw, n, enclose, work.farthest_pair, spheres[f])
-        for c in range(n):
-            spheres[f, c, S_POINTS] = cw.starts[c + 1] - cw.starts[c]
-    n_spheres[f] = n
+    perceive(pts, f, enclose, perception, work)
     return pts.shape[0]
 
 

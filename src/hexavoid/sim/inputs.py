@@ -23,6 +23,7 @@ from hexavoid.perception.clusters import cluster_work
 from hexavoid.perception.params import PerceptionParams
 from hexavoid.perception.sphere_fit import ENCLOSE_SPHERE_FIT
 from hexavoid.sensing.lidar import pack_lidar, xyz_rows
+from hexavoid.sim.frame import TRACK_LOG_COLUMNS
 from hexavoid.sim.scenario import Scenario
 from hexavoid.sim.stages import (
     FlightParams,
@@ -122,8 +123,6 @@ def tracker_state(ep: EstimatorParams, tp: TrackerParams, max_clusters: int, per
                   exact_transition: bool, n_frames: int) -> TrackerInputs:  # fmt: skip
     """The ``tracker`` argument: ``tp.capacity`` empty slots (each at ``ep``'s prior) for up
     to ``max_clusters`` clusters a frame, for ``n_frames`` frames."""
-    from hexavoid.sim.frame import TRACK_LOG_COLUMNS  # the frame's stages import this module
-
     filt = tracker_filter(ep, period_s, exact_transition)
     return TrackerInputs(new_tracks(tp.capacity, max_clusters, filt), filt, pack_tracker(tp),
                          np.zeros(tp.capacity, np.bool_),
@@ -154,8 +153,9 @@ def kernel_state(gp: GuidanceParams) -> tuple:
 
 
 def enclose_code(gp: GuidanceParams) -> int:
-    """The perception code of ``perceive``: ``robust`` fits a sphere (its ``measurement``),
-    the others bound the points as ``[guidance] bounding`` says."""
+    """The measurement model of :func:`~hexavoid.sim.frame.perceive`: ``robust`` fits a
+    sphere (its ``measurement``), the others bound the points as ``[guidance] bounding``
+    says."""
     if entry(gp.algorithm).models == "robust" and gp.robust.measurement == "sphere_fit":
         return ENCLOSE_SPHERE_FIT
     return ENCLOSE_ALL if gp.bounding == "enclose_all" else ENCLOSE_FARTHEST_PAIR
