@@ -42,10 +42,10 @@ def test_a_cold_warm_up_loads_what_the_helper_compiled(tmp_path: Path) -> None:
                          text=True, check=True, timeout=600)  # fmt: skip
     stats = json.loads(run.stdout.strip().splitlines()[-1])
     hit, miss, untouched = [1, 0], [0, 1], [0, 0]
-    # compiled by the helper process (perception, then the frame), loaded here; the bounding
-    # sphere is inlined where it is called (measure_clusters), never compiled alone
-    assert stats["sense"] == stats["farthest_pair_in"] == stats["frame_step"] == hit
-    assert stats["perceive"] == hit and stats["bounding_sphere"] == untouched
+    # compiled by the helper process (perception, then the frame), loaded here; the farthest
+    # pair and the bounding sphere are compiled into perceive (measure_clusters), never alone
+    assert stats["sense"] == stats["perceive"] == stats["frame_step"] == hit
+    assert stats["farthest_pair_in"] == stats["bounding_sphere"] == untouched
     # compiled here (decision, flight), the frame loop last
     assert stats["track_step"] == stats["guidance_step"] == stats["fly"] == miss
     assert stats["run_frames"] == miss

@@ -27,7 +27,6 @@ from hexavoid.guidance.command import guidance_step
 from hexavoid.guidance.options import GuidanceParams
 from hexavoid.guidance.registry import BASELINE, PROPOSED
 from hexavoid.jit import jit_enabled, load_numba_target
-from hexavoid.perception.farthest_pair import farthest_pair_in
 from hexavoid.sim.frame import frame_step, perceive, sense
 from hexavoid.sim.inner_loop import fly
 from hexavoid.sim.inputs import build_world, loop_inputs
@@ -84,8 +83,8 @@ COMPILE_PARTS = ("perception", "decision", "flight", "frame")
 
 def compile_part(part: str) -> None:
     """Compile (or load) one part of the kernels of :func:`hexavoid.sim.loop.run_frames`,
-    called with the argument types the loop calls them with: ``"perception"`` (sensing, the
-    farthest pair, :func:`~hexavoid.sim.frame.perceive`: clusters and their spheres),
+    called with the argument types the loop calls them with: ``"perception"`` (sensing and
+    :func:`~hexavoid.sim.frame.perceive`: clusters and their spheres),
     ``"decision"`` (filter, guidance), ``"flight"`` (the 100 Hz steps, their trace and its
     summary) or ``"frame"`` (:func:`~hexavoid.sim.frame.frame_step`, which calls
     the decision's). A call that drifted from the loop's would only make the loop compile that
@@ -98,7 +97,6 @@ def compile_part(part: str) -> None:
     x, centre = a.x, np.zeros(3)
     if part == "perception":  # observe compiles with the loop
         pts = sense(x, 0, a.surfaces, a.centres, a.radii, a.lid, a.work, a.visible[0])
-        farthest_pair_in(pts, a.work.farthest_pair)
         perceive(pts, 0, a.enclose, a.perception, a.work)
     elif part == "frame":
         frame_step(0, x, velocity_ned(x), 0.0, a.perception, a.tracker, a.guidance)
