@@ -17,7 +17,7 @@ slot + 6-8  track's estimated obstacle acceleration                        m/s^2
 slot + 9    r_s: the running maximum measured radius + safety margin      m
 slot + 10   present: 1 once the track has started (first detection)        1
 slot + 11   ready: 1 once the filter's transient delay has passed          1
-slot + 12   seen: 1 when the obstacle returned LiDAR points this frame     1
+slot + 12   seen: 1 when a cluster of this frame fed the track             1
 ==========  =============================================================  ==========
 
 slot k starts at ``OWN + k * SLOT``. The slots hold the started tracks, nearest estimated
