@@ -59,7 +59,7 @@ from hexavoid.validation import Model, PositiveFloat
 
 __all__ = ["TrackerParams", "pack_tracker", "Tracks", "new_tracks", "TrackFilter",
            "tracker_filter", "MAX_TRACKS",
-           "tracker_step", "DELETED", "TENTATIVE", "CONFIRMED", "OUT_OF_GATE",
+           "tracker_step", "live_tracks", "DELETED", "TENTATIVE", "CONFIRMED", "OUT_OF_GATE",
            "T_ID", "T_STATUS", "T_HITS", "T_AGE", "T_MISSES"]  # fmt: skip
 
 DELETED, TENTATIVE, CONFIRMED = 0, 1, 2  # a track's status; a DELETED slot is free
@@ -107,9 +107,9 @@ class Tracks(NamedTuple):
     last: np.ndarray  # (K, 3) the centre last measured for each track [m, NED]
     assoc: np.ndarray  # output (C,) int64: the slot a cluster fed or started, else -1
     merged: np.ndarray  # output (C,) bool: the cluster was judged two obstacles as one
-    # scratch: the costs (K, C); the rows' slots, then each slot's cluster (K,); each row's
-    # column (K,); the columns' clusters, then those born (C,); the assignment's work; a
-    # filter's copy, x (9,) and P (9, 9)
+    fed: np.ndarray  # output (K,) int64: the cluster that fed a live slot this frame, else -1
+    # scratch: the costs (K, C); the rows' slots (K,); each row's column (K,); the columns'
+    # clusters, then those born (C,); the assignment's work; a filter's copy, x (9,), P (9, 9)
     work: tuple
 
 
@@ -126,7 +126,8 @@ def new_tracks(capacity: int, max_clusters: int, filt: TrackFilter | None = None
     if filt is not None:
         x[:], P[:], meta[:] = filt.x0, filt.P0, _NOT_STARTED
     return Tracks(x, P, meta, info, np.zeros(1, np.int64), np.zeros((K, 3)), np.zeros((K, 3)),
-                  np.full(C, -1, np.int64), np.zeros(C, np.bool_), work)  # fmt: skip
+                  np.full(C, -1, np.int64), np.zeros(C, np.bool_), np.full(K, -1, np.int64),
+                  work)  # fmt: skip
 
 
 class TrackFilter(NamedTuple):
@@ -244,7 +245,8 @@ def _judge(t: Tracks, k: int, m: int, n: int, coast: int, lone: bool) -> None:
 
 
 @njit
-def _n_live(t: Tracks) -> int:
+def live_tracks(t: Tracks) -> int:
+    """The number of live (not deleted) slots."""
     n = 0
     for k in range(t.info.shape[0]):
         if t.info[k, T_STATUS] != DELETED:
@@ -263,12 +265,12 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
     gate_m, ratio = params[TP_GATE], params[TP_MERGE]
     m, n, coast = int(params[TP_M]), int(params[TP_N]), int(params[TP_COAST])
     keep_last = params[TP_KEEP_LAST] > 0.0
-    if n_meas == 0 and _n_live(t) == 0:
+    if n_meas == 0 and live_tracks(t) == 0:
         return  # nothing seen, nothing tracked: nothing changes
     _predict(t, F, Q, delay)
     _mark_merged(t, meas, n_meas, gate_m, ratio, coast)
     _assign(t, meas, n_meas, gate_m, coast, keep_last, init_first)
-    n_live = _n_live(t)
+    n_live = live_tracks(t)
     lone = keep_last and n_live == 1
     born = t.work[3]  # the clusters that start a track, judged before any update
     n_born = 0
@@ -281,7 +283,7 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
             if alone:
                 born[n_born] = j
                 n_born += 1
-    fed = t.work[1]  # a slot's cluster this frame, or -1
+    fed = t.fed
     for k in range(t.info.shape[0]):
         fed[k] = -1
     for j in range(n_meas):
@@ -320,5 +322,5 @@ def tracker_step(meas: np.ndarray, n_meas: int, t: Tracks, filt: TrackFilter,
         t.info[k, T_ID], t.info[k, T_STATUS] = t.next_id[0], TENTATIVE
         t.info[k, T_HITS], t.info[k, T_AGE], t.info[k, T_MISSES] = 1, 0, 0
         t.next_id[0] += 1
-        t.assoc[j] = k
+        t.assoc[j], t.fed[k] = k, j
         _judge(t, k, m, n, coast, False)

@@ -21,6 +21,7 @@ from hexavoid.estimation.tracker import (
     DELETED,
     T_ID,
     T_STATUS,
+    live_tracks,
     tracker_step,
 )
 from hexavoid.guidance.command import AVOID, GOAL, guidance_over, yaw_command
@@ -51,6 +52,7 @@ from hexavoid.sim.trace import (
 )
 
 __all__ = ["sense", "perceive", "observe", "track_frame", "usable", "primary_track",
+           "primary_estimate",
            "decide_builtin", "decide_kernel", "frame_step", "record_frame", "ends_at_goal",
            "advance", "S_POINTS", "TL_FRAME", "TL_ID", "TL_STATUS", "TL_CLUSTER", "TL_RADIUS",
            "TL_USED", "TL_EST", "TL_VAR", "TRACK_LOG_COLUMNS"]  # fmt: skip
@@ -151,10 +153,7 @@ def usable(tracker: TrackerInputs) -> None:
     the filter's delay after its start), and confirmed unless it is the only live track (the
     paper's single track is used once ready, whatever its M-of-N status)."""
     t, delay, use = tracker.tracks, tracker.filt.delay_steps, tracker.use
-    n_live = 0
-    for k in range(t.info.shape[0]):
-        if t.info[k, T_STATUS] != DELETED:
-            n_live += 1
+    n_live = live_tracks(t)
     for k in range(t.info.shape[0]):
         status = t.info[k, T_STATUS]
         use[k] = (status != DELETED and track_ready(t.meta[k], delay)
@@ -175,6 +174,18 @@ def primary_track(tracker: TrackerInputs) -> int:
 
 
 @njit
+def primary_estimate(tracker: TrackerInputs) -> tuple[int, np.ndarray, np.ndarray, bool, float]:
+    """What an entry point's kernel is given of the tracks: ``(slot, estimate, covariance,
+    ready, running max radius)`` of the primary track (:func:`primary_track`), or with none
+    live ``(-1, x0, P0, False, 0.0)``, the filter's prior, not ready."""
+    t, filt = tracker.tracks, tracker.filt
+    k = primary_track(tracker)
+    if k < 0:
+        return k, filt.x0, filt.P0, False, 0.0
+    return k, t.x[k], t.P[k], track_ready(t.meta[k], filt.delay_steps), t.meta[k, M_RADIUS]
+
+
+@njit
 def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
     """Advance the tracker (``tracker``, a :class:`~hexavoid.sim.stages.TrackerInputs`) one
     frame with row ``f`` of ``perception``'s spheres, mark the tracks guidance may use
@@ -189,10 +200,7 @@ def track_frame(f: int, perception: Perception, tracker: TrackerInputs) -> None:
             row = log[tracker.n_log[0]]
             tracker.n_log[0] += 1
             row[TL_FRAME], row[TL_ID], row[TL_STATUS] = f, t.info[k, T_ID], t.info[k, T_STATUS]
-            row[TL_CLUSTER], row[TL_USED] = -1.0, 1.0 if use[k] else 0.0
-            for j in range(n):
-                if t.assoc[j] == k:
-                    row[TL_CLUSTER] = j
+            row[TL_CLUSTER], row[TL_USED] = t.fed[k], 1.0 if use[k] else 0.0
             row[TL_RADIUS] = t.meta[k, M_RADIUS]
             copy_into(row[TL_EST : TL_EST + 9], t.x[k])
             for i in range(9):
@@ -225,14 +233,8 @@ def decide_kernel(
     live) and of the first cluster's sphere; ``valid`` is False when it returned a mode other
     than GOAL (0) or AVOID (1), or an aiming point other than 3 finite floats."""
     decide, kernel_memory = kernel
-    t, filt = tracker.tracks, tracker.filt
     goal, d_sm, memory = guidance.goal_ned_m, guidance.safety_margin_m, guidance.memory
-    k = primary_track(tracker)
-    if k >= 0:
-        xh, P, radius_max = t.x[k], t.P[k], t.meta[k, M_RADIUS]
-        ready = track_ready(t.meta[k], filt.delay_steps)
-    else:
-        xh, P, ready, radius_max = filt.x0, filt.P0, False, 0.0
+    k, xh, P, ready, radius_max = primary_estimate(tracker)
     n = perception.n_spheres[f]
     centre, radius = np.zeros(3), 0.0
     if n > 0:

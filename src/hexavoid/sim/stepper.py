@@ -35,6 +35,7 @@ from hexavoid.sim.frame import (
     decide_builtin,
     ends_at_goal,
     observe,
+    primary_estimate,
     primary_track,
     record_frame,
     track_frame,
@@ -140,16 +141,13 @@ class Stepper:
         a, x = self._in, self._x
         t, filt, use = a.tracker.tracks, a.tracker.filt, a.tracker.use
         d_sm = a.guidance.safety_margin_m
-        fed = np.full(t.info.shape[0], -1)
-        if spheres[0] is not None:
-            for j in range(len(spheres)):
-                if t.assoc[j] >= 0:
-                    fed[t.assoc[j]] = j
+        sensed = spheres[0] is not None  # else no cluster fed any track
         tracks = tuple(
             Track(_frozen(t.x[k]), _frozen(t.P[k]), bool(t.meta[k, M_STARTED] > 0.0),
                   bool(track_ready(t.meta[k], filt.delay_steps)), float(t.meta[k, M_RADIUS]),
                   float(t.meta[k, M_RADIUS] + d_sm), int(t.info[k, T_ID]),
-                  bool(t.info[k, T_STATUS] == CONFIRMED), bool(use[k]), int(fed[k]))
+                  bool(t.info[k, T_STATUS] == CONFIRMED), bool(use[k]),
+                  int(t.fed[k]) if sensed else -1)
             for k in np.argsort(t.info[:, T_ID], kind="stable")
             if t.info[k, T_STATUS] != DELETED
         )  # fmt: skip
@@ -186,14 +184,7 @@ class Stepper:
         ``memory`` (:data:`KERNEL_MEMORY` floats, zeros at the start)."""
         self._observed()
         a, x, f = self._in, self._x, self._f
-        tr = a.tracker
-        k = primary_track(tr)
-        if k >= 0:
-            xh, P = tr.tracks.x[k], tr.tracks.P[k]
-            ready = track_ready(tr.tracks.meta[k], tr.filt.delay_steps)
-            radius_max = tr.tracks.meta[k, M_RADIUS]
-        else:
-            xh, P, ready, radius_max = tr.filt.x0, tr.filt.P0, False, 0.0
+        _, xh, P, ready, radius_max = primary_estimate(a.tracker)
         n = int(a.perception.n_spheres[f])
         sphere = a.perception.spheres[f, 0] if n > 0 else np.zeros(5)
         try:
