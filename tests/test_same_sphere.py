@@ -10,6 +10,7 @@ import pytest
 from hexavoid.params import LidarParams
 from hexavoid.perception.clusters import NOISE, cluster_work, clusters_into
 from hexavoid.perception.same_sphere import join_same_spheres
+from hexavoid.perception.sphere_fit import fit_sphere
 from hexavoid.sensing.lidar import pack_lidar, visible_points_of
 from hexavoid.world.obstacles import sphere_surface_points
 
@@ -95,3 +96,18 @@ def test_two_clusters_too_small_to_fit_are_not_joined() -> None:
     a = a[np.argsort(np.linalg.norm(a - a[0], axis=1))[:3]]
     b = b[np.argsort(np.linalg.norm(b - b[0], axis=1))[:3]]
     assert clustered(np.concatenate([a, b]))[:2] == (2, 2)
+
+
+def test_two_triplets_of_one_sphere_are_no_evidence() -> None:
+    """Two triplets of one sphere's back patch, 1 m apart: the joint fit alone passes within
+    1 cm of all six (it is their sphere), but neither triplet fits a sphere of its own, so
+    they are not joined: the rule, not the residual, keeps them apart."""
+    P = cloud(((4.0, 0.0, 0.0), 2.0))
+    back = P[P[:, 0] > 5.0]
+    far = back[np.argmax(np.linalg.norm(back - back[0], axis=1) > 1.0)]
+    triplets = [q[np.argsort(np.linalg.norm(q - q[0], axis=1))[:3]]
+                for q in (back, back[np.argsort(np.linalg.norm(back - far, axis=1))])]  # fmt: skip
+    Q = np.concatenate(triplets)
+    ok, cx, cy, cz, rho = fit_sphere(Q)
+    assert ok and np.abs(np.linalg.norm(Q - [cx, cy, cz], axis=1) - rho).max() < 0.01
+    assert clustered(Q)[:2] == (2, 2)
